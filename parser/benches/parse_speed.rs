@@ -1,0 +1,68 @@
+//! Parsing throughput on a generated file of large float/int arrays
+//! (a 100k-triangle inline `trianglemesh` repeated). Run with
+//! `cargo bench -p pbrt-parser`; prints MB/s.
+
+use std::time::Instant;
+
+use pbrt_parser::{parse_str, Loc, ParamSet, ParserTarget};
+
+/// Counts the numbers it receives and ignores everything else.
+#[derive(Default)]
+struct Count(usize);
+
+macro_rules! ignore {
+    ($($f:ident($($a:ty),*);)*) => { $(fn $f(&mut self, $(_: $a,)* _: &Loc) {})* };
+}
+
+impl ParserTarget for Count {
+    ignore! {
+        identity(); translate([f32; 3]); scale([f32; 3]); rotate(f32, [f32; 3]);
+        look_at([f32; 3], [f32; 3], [f32; 3]); concat_transform([f32; 16]); transform([f32; 16]);
+        coordinate_system(&str); coord_sys_transform(&str); active_transform(pbrt_parser::ActiveTransform);
+        transform_times(f32, f32); reverse_orientation(); camera(&str, ParamSet); sampler(&str, ParamSet);
+        film(&str, ParamSet); pixel_filter(&str, ParamSet); integrator(&str, ParamSet);
+        accelerator(&str, ParamSet); make_named_medium(&str, ParamSet); medium_interface(&str, &str);
+        world_begin(); world_end(); attribute_begin(); attribute_end(); transform_begin(); transform_end();
+        material(&str, ParamSet); make_named_material(&str, ParamSet); named_material(&str);
+        texture(&str, &str, &str, ParamSet); light_source(&str, ParamSet); area_light_source(&str, ParamSet);
+        object_begin(&str); object_end(); object_instance(&str);
+    }
+    fn shape(&mut self, _: &str, params: ParamSet, _: &Loc) {
+        self.0 += params.find_point3s("P").map_or(0, <[f32]>::len);
+        self.0 += params.find_ints("indices").map_or(0, <[i32]>::len);
+    }
+}
+
+/// A mesh of `tris` triangles with pseudo-random coordinates.
+fn mesh(tris: usize) -> String {
+    let mut s = String::from("WorldBegin\nShape \"trianglemesh\"\n  \"point3 P\" [\n");
+    let mut x: u32 = 12345;
+    for _ in 0..tris * 3 {
+        for _ in 0..3 {
+            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let v = (x >> 8) as f32 / (1 << 24) as f32 * 200.0 - 100.0;
+            s.push_str(&format!("{v} "));
+        }
+        s.push('\n');
+    }
+    s.push_str("]\n  \"integer indices\" [\n");
+    for i in 0..tris * 3 {
+        s.push_str(&format!("{i} "));
+    }
+    s.push_str("]\nWorldEnd\n");
+    s
+}
+
+fn main() {
+    let text = mesh(100_000).repeat(4);
+    let mb = text.len() as f64 / 1e6;
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let mut t = Count::default();
+        let start = Instant::now();
+        parse_str(&text, "bench.pbrt", &mut t).expect("generated file parses");
+        best = best.min(start.elapsed().as_secs_f64());
+        assert_eq!(t.0, 4 * 100_000 * 3 * 4);
+    }
+    println!("parsed {mb:.1} MB in {:.3} s: {:.0} MB/s", best, mb / best);
+}

@@ -1,0 +1,167 @@
+//! Source locations and diagnostics.
+//!
+//! Every directive and parameter carries a [`Loc`]; problems are reported as
+//! [`Diagnostic`]s that print rustc-style:
+//!
+//! ```text
+//! error: scene.pbrt:12:1: unknown directive "Foo"
+//!    12 | Foo 1 2
+//!       | ^
+//! ```
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A scene file's text, kept alive by the [`Loc`]s that point into it.
+pub struct SourceFile {
+    /// The path as given (or the name passed to [`crate::parse_str`]).
+    pub path: PathBuf,
+    /// Directory that relative file names in this file resolve against.
+    pub dir: PathBuf,
+    /// The full text.
+    pub text: String,
+}
+
+impl SourceFile {
+    /// Wraps a file's text; `dir` is where its relative file names resolve.
+    pub fn new(path: PathBuf, dir: PathBuf, text: String) -> Self {
+        SourceFile { path, dir, text }
+    }
+}
+
+impl fmt::Debug for SourceFile {
+    // The text can be hundreds of megabytes; show only the name.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("SourceFile")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A position in a scene file: 1-based line and column (in characters).
+///
+/// Line 0 means "no location" (see [`Loc::unknown`]).
+#[derive(Clone, Debug)]
+pub struct Loc {
+    pub file: Arc<SourceFile>,
+    pub line: u32,
+    pub col: u32,
+}
+
+impl Loc {
+    /// The directory containing the file, for resolving relative file names.
+    #[must_use]
+    pub fn dir(&self) -> &Path {
+        &self.file.dir
+    }
+
+    /// The text of the source line (without its line ending), or `""`.
+    #[must_use]
+    pub fn line_text(&self) -> &str {
+        if self.line == 0 {
+            return "";
+        }
+        let line = self.file.text.split('\n').nth(self.line as usize - 1);
+        let line = line.unwrap_or("");
+        line.strip_suffix('\r').unwrap_or(line)
+    }
+
+    /// A location for diagnostics that do not come from a file.
+    #[must_use]
+    pub fn unknown() -> Loc {
+        let file = SourceFile::new(PathBuf::from("<unknown>"), PathBuf::new(), String::new());
+        Loc {
+            file: Arc::new(file),
+            line: 0,
+            col: 0,
+        }
+    }
+
+    /// True for [`Loc::unknown`].
+    #[must_use]
+    pub fn is_unknown(&self) -> bool {
+        self.line == 0
+    }
+}
+
+impl fmt::Display for Loc {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.is_unknown() {
+            write!(f, "{}", self.file.path.display())
+        } else {
+            write!(f, "{}:{}:{}", self.file.path.display(), self.line, self.col)
+        }
+    }
+}
+
+/// How bad a [`Diagnostic`] is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Severity {
+    Warning,
+    Error,
+}
+
+/// A located message, with optional notes (e.g. the include chain).
+#[derive(Clone, Debug)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub loc: Loc,
+    pub message: String,
+    pub notes: Vec<(Loc, String)>,
+}
+
+impl Diagnostic {
+    /// An error at `loc`.
+    pub fn error(loc: &Loc, msg: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Error,
+            loc: loc.clone(),
+            message: msg.into(),
+            notes: Vec::new(),
+        }
+    }
+
+    /// A warning at `loc`.
+    pub fn warning(loc: &Loc, msg: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(loc, msg)
+        }
+    }
+
+    /// Adds a note; printed as `note: {msg} {loc}`.
+    #[must_use]
+    pub fn with_note(mut self, loc: &Loc, msg: impl Into<String>) -> Self {
+        self.notes.push((loc.clone(), msg.into()));
+        self
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let sev = match self.severity {
+            Severity::Warning => "warning",
+            Severity::Error => "error",
+        };
+        write!(f, "{sev}: {}: {}", self.loc, self.message)?;
+        if !self.loc.is_unknown() {
+            let num = self.loc.line.to_string();
+            let pad = " ".repeat(num.len());
+            let text = self.loc.line_text();
+            // Keep tabs so the caret lines up under the same characters.
+            let lead: String = text
+                .chars()
+                .take(self.loc.col.saturating_sub(1) as usize)
+                .map(|c| if c == '\t' { '\t' } else { ' ' })
+                .collect();
+            write!(f, "\n {num} | {text}\n {pad} | {lead}^")?;
+        }
+        for (loc, msg) in &self.notes {
+            write!(f, "\nnote: {msg} {loc}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for Diagnostic {}

@@ -1,0 +1,368 @@
+//! Tokenizer for pbrt-v3 scene files, built from nom parsers.
+//!
+//! pbrt-v3 has four kinds of token: `[`, `]`, quoted strings (with `\n`,
+//! `\t`, `\\`, `\"`... escapes) and bare words, which are directive names
+//! or numbers (`1`, `-.5`, `+3`, `1e-3`, `2.E4`). Whitespace and `#`
+//! comments separate tokens. Tokens are byte ranges into the file text, so
+//! lexing allocates nothing.
+
+use std::borrow::Cow;
+use std::sync::Arc;
+
+use nom::branch::alt;
+use nom::bytes::complete::{take_till, take_till1};
+use nom::character::complete::{char, multispace1};
+use nom::combinator::recognize;
+use nom::multi::many0_count;
+use nom::number::complete::recognize_float;
+use nom::{IResult, Parser};
+
+use crate::diag::{Loc, SourceFile};
+
+/// What a token is; its text is `Token::start..Token::end`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum TokKind {
+    LBracket,
+    RBracket,
+    /// A quoted string; the range excludes the quotes.
+    Str {
+        escaped: bool,
+    },
+    Word,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Token {
+    pub kind: TokKind,
+    /// Offset where the token begins (the opening quote for strings).
+    pub at: usize,
+    pub start: usize,
+    pub end: usize,
+}
+
+/// A lexing failure: byte offset and message.
+pub(crate) type LexError = (usize, String);
+
+type PResult<'a, T> = IResult<&'a str, T, ()>;
+
+fn comment(i: &str) -> PResult<'_, &str> {
+    recognize((char('#'), take_till(|c| c == '\n' || c == '\r'))).parse(i)
+}
+
+/// Skips whitespace and comments.
+fn trivia(i: &str) -> &str {
+    let r: PResult<'_, usize> = many0_count(alt((multispace1, comment))).parse(i);
+    r.map_or(i, |(rest, _)| rest)
+}
+
+/// A bare word runs up to whitespace, a quote, a bracket or a comment.
+fn word(i: &str) -> PResult<'_, &str> {
+    take_till1(|c| matches!(c, ' ' | '\n' | '\t' | '\r' | '"' | '[' | ']' | '#')).parse(i)
+}
+
+/// The plain run of a string up to a quote, backslash or newline.
+fn string_run(i: &str) -> PResult<'_, &str> {
+    take_till(|c| c == '"' || c == '\\' || c == '\n').parse(i)
+}
+
+/// Parses a whole word as an `f32`; `None` if it is not a number.
+pub(crate) fn parse_f32(w: &str) -> Option<f32> {
+    match recognize_float::<&str, ()>(w) {
+        Ok(("", _)) => w.parse().ok(),
+        _ => None,
+    }
+}
+
+/// Parses a whole word as an integer. Like pbrt-v3, a non-integral number
+/// is truncated toward zero (and, beyond pbrt, saturated to the i32 range).
+pub(crate) fn parse_i32(w: &str) -> Option<i32> {
+    if let Ok(("", v)) = nom::character::complete::i32::<&str, ()>(w) {
+        return Some(v);
+    }
+    match recognize_float::<&str, ()>(w) {
+        Ok(("", _)) => w.parse::<f64>().ok().map(|v| v as i32),
+        _ => None,
+    }
+}
+
+/// Replaces pbrt escapes in a string body the lexer has already checked.
+pub(crate) fn unescape(body: &str) -> String {
+    let mut out = String::with_capacity(body.len());
+    let mut chars = body.chars();
+    while let Some(c) = chars.next() {
+        if c != '\\' {
+            out.push(c);
+            continue;
+        }
+        out.push(match chars.next() {
+            Some('b') => '\u{8}',
+            Some('f') => '\u{c}',
+            Some('n') => '\n',
+            Some('r') => '\r',
+            Some('t') => '\t',
+            Some(other) => other,
+            None => break,
+        });
+    }
+    out
+}
+
+/// Tokenizes one file and turns byte offsets into [`Loc`]s.
+pub(crate) struct Lexer {
+    pub src: Arc<SourceFile>,
+    pos: usize,
+    // Line counting moves forward incrementally, so each byte is scanned once.
+    line: u32,
+    line_start: usize,
+    counted: usize,
+}
+
+impl Lexer {
+    pub fn new(src: Arc<SourceFile>) -> Self {
+        Lexer {
+            src,
+            pos: 0,
+            line: 1,
+            line_start: 0,
+            counted: 0,
+        }
+    }
+
+    /// Current position, for [`Lexer::restore`].
+    pub fn save(&self) -> usize {
+        self.pos
+    }
+
+    pub fn restore(&mut self, pos: usize) {
+        self.pos = pos;
+    }
+
+    /// Offset just past the last byte.
+    pub fn eof_offset(&self) -> usize {
+        self.src.text.len()
+    }
+
+    /// The next token, `None` at end of file.
+    pub fn next_token(&mut self) -> Result<Option<Token>, LexError> {
+        let text = self.src.text.as_str();
+        let rest = trivia(&text[self.pos..]);
+        let at = text.len() - rest.len();
+        let Some(first) = rest.chars().next() else {
+            self.pos = at;
+            return Ok(None);
+        };
+        let tok = match first {
+            '[' | ']' => Token {
+                kind: if first == '[' {
+                    TokKind::LBracket
+                } else {
+                    TokKind::RBracket
+                },
+                at,
+                start: at,
+                end: at + 1,
+            },
+            '"' => self.string(at)?,
+            _ => {
+                // `word` cannot fail here: `first` is not a separator.
+                let len = word(rest).map_or(first.len_utf8(), |(_, w)| w.len());
+                Token {
+                    kind: TokKind::Word,
+                    at,
+                    start: at,
+                    end: at + len,
+                }
+            }
+        };
+        self.pos = match tok.kind {
+            TokKind::Str { .. } => tok.end + 1,
+            _ => tok.end,
+        };
+        Ok(Some(tok))
+    }
+
+    /// Scans a quoted string whose opening quote is at `at`.
+    fn string(&self, at: usize) -> Result<Token, LexError> {
+        let text = self.src.text.as_str();
+        let start = at + 1;
+        let mut pos = start;
+        let mut escaped = false;
+        loop {
+            let run = string_run(&text[pos..]).map_or(0, |(_, r)| r.len());
+            pos += run;
+            let mut rest = text[pos..].chars();
+            match rest.next() {
+                Some('"') => {
+                    return Ok(Token {
+                        kind: TokKind::Str { escaped },
+                        at,
+                        start,
+                        end: pos,
+                    })
+                }
+                Some('\\') => match rest.next() {
+                    Some(c @ ('b' | 'f' | 'n' | 'r' | 't' | '\\' | '\'' | '"')) => {
+                        escaped = true;
+                        pos += 1 + c.len_utf8();
+                    }
+                    Some(c) if c != '\n' => {
+                        return Err((pos, format!("unknown escape sequence \"\\{c}\" in string")))
+                    }
+                    _ => return Err((at, "unterminated string".to_string())),
+                },
+                _ => return Err((at, "unterminated string".to_string())),
+            }
+        }
+    }
+
+    /// The raw text of a token (a string's body still has its escapes).
+    pub fn text(&self, t: &Token) -> &str {
+        &self.src.text[t.start..t.end]
+    }
+
+    /// A string token's value with escapes decoded.
+    pub fn string_value(&self, t: &Token) -> Cow<'_, str> {
+        let raw = self.text(t);
+        match t.kind {
+            TokKind::Str { escaped: true } => Cow::Owned(unescape(raw)),
+            _ => Cow::Borrowed(raw),
+        }
+    }
+
+    /// The location of byte offset `off` in this file.
+    pub fn loc(&mut self, off: usize) -> Loc {
+        let text = self.src.text.as_str();
+        let off = off.min(text.len());
+        if off < self.counted {
+            self.line = 1;
+            self.line_start = 0;
+            self.counted = 0;
+        }
+        for (i, b) in text.as_bytes()[self.counted..off].iter().enumerate() {
+            if *b == b'\n' {
+                self.line = self.line.saturating_add(1);
+                self.line_start = self.counted + i + 1;
+            }
+        }
+        self.counted = off;
+        let col = text
+            .get(self.line_start..off)
+            .map_or(1, |s| s.chars().count() + 1);
+        Loc {
+            file: self.src.clone(),
+            line: self.line,
+            col: u32::try_from(col).unwrap_or(u32::MAX),
+        }
+    }
+}
+
+/// Reads the numbers of a spectrum file (`wavelength value` pairs, `#`
+/// comments allowed). `None` if something in it is not a number.
+pub(crate) fn parse_number_file(text: &str) -> Option<Vec<f32>> {
+    let mut out = Vec::new();
+    let mut rest = trivia(text);
+    while !rest.is_empty() {
+        let (r, w) = take_till1::<_, _, ()>(|c: char| c.is_whitespace() || c == '#' || c == ',')
+            .parse(rest)
+            .ok()?;
+        out.push(parse_f32(w)?);
+        rest = trivia(r.trim_start_matches(','));
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn lex(s: &str) -> Result<Vec<(TokKind, String)>, LexError> {
+        let src = Arc::new(SourceFile::new(
+            PathBuf::from("t"),
+            PathBuf::new(),
+            s.into(),
+        ));
+        let mut lx = Lexer::new(src);
+        let mut out = Vec::new();
+        while let Some(t) = lx.next_token()? {
+            out.push((t.kind, lx.string_value(&t).into_owned()));
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn tokens_and_comments() {
+        let toks = lex("Shape \"sphere\"# c\n[1 -.5]#x\r\n\"a\\\"b\\n\"").unwrap();
+        let kinds: Vec<_> = toks.iter().map(|t| t.1.as_str()).collect();
+        assert_eq!(kinds, ["Shape", "sphere", "[", "1", "-.5", "]", "a\"b\n"]);
+        assert_eq!(toks[1].0, TokKind::Str { escaped: false });
+        assert_eq!(toks[6].0, TokKind::Str { escaped: true });
+    }
+
+    #[test]
+    fn escapes() {
+        let toks = lex(r#""\b\f\n\r\t\\\'\"" "..\\scenes\\x.png""#).unwrap();
+        assert_eq!(toks[0].1, "\u{8}\u{c}\n\r\t\\'\"");
+        assert_eq!(toks[1].1, "..\\scenes\\x.png");
+    }
+
+    #[test]
+    fn string_errors() {
+        assert_eq!(lex("\"abc").unwrap_err(), (0, "unterminated string".into()));
+        assert_eq!(
+            lex(" \"ab\nc\"").unwrap_err(),
+            (1, "unterminated string".into())
+        );
+        assert_eq!(lex("\"a\\").unwrap_err().1, "unterminated string");
+        assert_eq!(
+            lex("\"a\\qb\"").unwrap_err(),
+            (2, "unknown escape sequence \"\\q\" in string".into())
+        );
+    }
+
+    #[test]
+    fn numbers() {
+        for (s, v) in [
+            ("1", 1.0),
+            ("-.5", -0.5),
+            ("+3", 3.0),
+            ("1e-3", 1e-3),
+            ("2.E4", 2e4),
+        ] {
+            assert_eq!(parse_f32(s), Some(v), "{s}");
+        }
+        for s in ["1..0", "abc", "1e", "", "nan", "inf", "1,", "--1", "0x10"] {
+            assert_eq!(parse_f32(s), None, "{s}");
+        }
+        assert_eq!(parse_i32("42"), Some(42));
+        assert_eq!(parse_i32("-7"), Some(-7));
+        assert_eq!(parse_i32("2.9"), Some(2));
+        assert_eq!(parse_i32("-2.9"), Some(-2));
+        assert_eq!(parse_i32("1e3"), Some(1000));
+        assert_eq!(parse_i32("1e30"), Some(i32::MAX));
+        assert_eq!(parse_i32("x"), None);
+    }
+
+    #[test]
+    fn locations() {
+        let src = Arc::new(SourceFile::new(
+            PathBuf::from("t"),
+            PathBuf::new(),
+            "ab\n\tcé d\n".into(),
+        ));
+        let mut lx = Lexer::new(src);
+        let l = lx.loc(8);
+        assert_eq!((l.line, l.col, l.line_text()), (2, 5, "\tcé d"));
+        let l = lx.loc(1);
+        assert_eq!((l.line, l.col), (1, 2));
+    }
+
+    #[test]
+    fn number_file() {
+        assert_eq!(
+            parse_number_file("# c\n400 1\n500, 2 # x\n"),
+            Some(vec![400.0, 1.0, 500.0, 2.0])
+        );
+        assert_eq!(parse_number_file("400 x"), None);
+    }
+}
