@@ -36,7 +36,7 @@ pub use target::{ActiveTransform, ParserTarget};
 /// The first syntax error, unknown directive, or unreadable/cyclic
 /// `Include`, with its location.
 pub fn parse_file(path: &Path, target: &mut dyn ParserTarget) -> Result<(), Diagnostic> {
-    let bytes = std::fs::read(path).map_err(|e| {
+    let bytes = parser::read_regular_file(path).map_err(|e| {
         Diagnostic::error(
             &Loc::unknown(),
             format!("cannot read scene file \"{}\": {e}", path.display()),

@@ -500,7 +500,7 @@ impl<'t> Parser<'t> {
             let msg = format!("Include nested more than {MAX_INCLUDE_DEPTH} levels deep");
             return Err(self.diag(at, true, msg));
         }
-        let text = match std::fs::read(&path) {
+        let text = match read_regular_file(&path) {
             Ok(bytes) => String::from_utf8(bytes)
                 .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()),
             Err(e) => {
@@ -776,4 +776,12 @@ impl<'t> Parser<'t> {
         };
         SpectrumFile { path, samples }
     }
+}
+
+/// Reads a file, refusing devices and pipes (`/dev/zero` would never end).
+pub(crate) fn read_regular_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::other("not a regular file"));
+    }
+    std::fs::read(path)
 }
