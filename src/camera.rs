@@ -1,1 +1,192 @@
+//! Cameras: `Camera "perspective" "float fov" [45]` and `Camera "orthographic"`, pbrt-v3's
+//! projective cameras with a thin lens (`lensradius`, `focaldistance`) and a screen window
+//! (`screenwindow`, `frameaspectratio`).
 
+use glam::{Vec2, Vec3};
+use pbrt_parser::{Diagnostic, Loc, ParamSet};
+
+use crate::geometry::{Ray, Transform};
+use crate::sampling::concentric_sample_disk;
+use crate::samplers::CameraSample;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Projection {
+    Perspective,
+    Orthographic,
+}
+
+/// A pbrt-v3 `ProjectiveCamera` (perspective or orthographic).
+#[derive(Clone, Debug)]
+pub struct Camera {
+    pub projection: Projection,
+    pub camera_to_world: Transform,
+    pub raster_to_camera: Transform,
+    pub lens_radius: f32,
+    pub focal_distance: f32,
+    pub shutter_open: f32,
+    pub shutter_close: f32,
+}
+
+/// The settings a `Camera` directive gives, before the film resolution is known.
+#[derive(Clone, Debug)]
+pub struct CameraParams {
+    pub projection: Projection,
+    pub fov: f32,
+    pub lens_radius: f32,
+    pub focal_distance: f32,
+    pub frame_aspect_ratio: Option<f32>,
+    pub screen_window: Option<[f32; 4]>,
+    pub shutter_open: f32,
+    pub shutter_close: f32,
+}
+
+impl CameraParams {
+    /// Reads the parameters of `Camera "name"`; unknown names are an error the caller reports.
+    pub fn from_params(name: &str, params: &ParamSet, loc: &Loc, warn: &mut dyn FnMut(Diagnostic)) -> Option<CameraParams> {
+        let projection = match name {
+            "perspective" => Projection::Perspective,
+            "orthographic" => Projection::Orthographic,
+            _ => return None,
+        };
+        let shutter_open = params.find_one_float("shutteropen", 0.0);
+        let shutter_close = params.find_one_float("shutterclose", 1.0);
+        let (shutter_open, shutter_close) = if shutter_close < shutter_open {
+            warn(Diagnostic::warning(loc, "shutter close time is before shutter open; swapping them"));
+            (shutter_close, shutter_open)
+        } else {
+            (shutter_open, shutter_close)
+        };
+        let mut screen_window = None;
+        if let Some(sw) = params.find_floats("screenwindow") {
+            if sw.len() == 4 {
+                screen_window = Some([sw[0], sw[1], sw[2], sw[3]]);
+            } else {
+                warn(Diagnostic::warning(loc, "\"screenwindow\" should have four values"));
+            }
+        }
+        let frame = params.find_one_float("frameaspectratio", -1.0);
+        let mut fov = params.find_one_float("fov", 90.0);
+        let half_fov = params.find_one_float("halffov", -1.0);
+        if half_fov > 0.0 {
+            fov = 2.0 * half_fov;
+        }
+        if projection == Projection::Perspective && !(fov > 0.0 && fov < 180.0) {
+            warn(Diagnostic::warning(loc, format!("fov {fov} is outside (0, 180); using 90")));
+            fov = 90.0;
+        }
+        Some(CameraParams {
+            projection,
+            fov,
+            lens_radius: params.find_one_float("lensradius", 0.0),
+            focal_distance: params.find_one_float("focaldistance", 1e6),
+            frame_aspect_ratio: (frame > 0.0).then_some(frame),
+            screen_window,
+            shutter_open,
+            shutter_close,
+        })
+    }
+}
+
+impl Camera {
+    /// Builds the camera for a film of `full_resolution` pixels.
+    #[must_use]
+    pub fn new(params: &CameraParams, camera_to_world: Transform, full_resolution: Vec2) -> Camera {
+        let frame = params.frame_aspect_ratio.unwrap_or(full_resolution.x / full_resolution.y);
+        // The screen window spans [-1, 1] along the shorter image axis.
+        let [x0, x1, y0, y1] = params.screen_window.unwrap_or(if frame > 1.0 {
+            [-frame, frame, -1.0, 1.0]
+        } else {
+            [-1.0, 1.0, -1.0 / frame, 1.0 / frame]
+        });
+        let camera_to_screen = match params.projection {
+            Projection::Perspective => Transform::perspective(params.fov, 1e-2, 1000.0),
+            Projection::Orthographic => Transform::orthographic(0.0, 1.0),
+        };
+        let screen_to_raster = Transform::scale(Vec3::new(full_resolution.x, full_resolution.y, 1.0))
+            * Transform::scale(Vec3::new(1.0 / (x1 - x0), 1.0 / (y0 - y1), 1.0))
+            * Transform::translate(Vec3::new(-x0, -y1, 0.0));
+        let raster_to_screen = screen_to_raster.inverse();
+        let raster_to_camera = camera_to_screen.inverse() * raster_to_screen;
+        Camera {
+            projection: params.projection,
+            camera_to_world,
+            raster_to_camera,
+            lens_radius: params.lens_radius,
+            focal_distance: params.focal_distance,
+            shutter_open: params.shutter_open,
+            shutter_close: params.shutter_close,
+        }
+    }
+
+    /// The world-space ray for a camera sample and its weight (always 1 for these cameras).
+    #[must_use]
+    pub fn generate_ray(&self, sample: &CameraSample) -> (Ray, f32) {
+        let p_film = Vec3::new(sample.p_film.x, sample.p_film.y, 0.0);
+        let p_camera = self.raster_to_camera.point(p_film);
+        let mut ray = match self.projection {
+            Projection::Perspective => Ray::new(Vec3::ZERO, p_camera.normalize()),
+            Projection::Orthographic => Ray::new(p_camera, Vec3::Z),
+        };
+        // Modify the ray for depth of field
+        if self.lens_radius > 0.0 {
+            let p_lens = self.lens_radius * concentric_sample_disk(sample.p_lens);
+            let ft = self.focal_distance / ray.d.z;
+            let p_focus = ray.at(ft);
+            ray.o = match self.projection {
+                Projection::Perspective => Vec3::new(p_lens.x, p_lens.y, 0.0),
+                Projection::Orthographic => Vec3::new(p_camera.x + p_lens.x, p_camera.y + p_lens.y, 0.0),
+            };
+            ray.d = (p_focus - ray.o).normalize();
+        }
+        ray.time = self.shutter_open + sample.time * (self.shutter_close - self.shutter_open);
+        (self.camera_to_world.ray(&ray), 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(projection: Projection, fov: f32) -> CameraParams {
+        CameraParams {
+            projection,
+            fov,
+            lens_radius: 0.0,
+            focal_distance: 1e6,
+            frame_aspect_ratio: None,
+            screen_window: None,
+            shutter_open: 0.0,
+            shutter_close: 1.0,
+        }
+    }
+
+    fn sample(x: f32, y: f32) -> CameraSample {
+        CameraSample { p_film: Vec2::new(x, y), p_lens: Vec2::splat(0.5), time: 0.0 }
+    }
+
+    #[test]
+    fn perspective_center_and_fov_on_shorter_side() {
+        // 200x100 image, fov 90 applies to the vertical (shorter) side.
+        let cam = Camera::new(&params(Projection::Perspective, 90.0), Transform::IDENTITY, Vec2::new(200.0, 100.0));
+        let (r, w) = cam.generate_ray(&sample(100.0, 50.0));
+        assert_eq!(w, 1.0);
+        assert!((r.d - Vec3::Z).length() < 1e-5);
+        // Top edge centre: 45 degrees up (raster y grows downwards).
+        let (r, _) = cam.generate_ray(&sample(100.0, 0.0));
+        assert!((r.d.y - r.d.z).abs() < 1e-4 && r.d.y > 0.0, "{}", r.d);
+        // Right edge: tan = 2 (aspect 2).
+        let (r, _) = cam.generate_ray(&sample(200.0, 50.0));
+        assert!((r.d.x / r.d.z - 2.0).abs() < 1e-3, "{}", r.d);
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel() {
+        let cam = Camera::new(&params(Projection::Orthographic, 90.0), Transform::IDENTITY, Vec2::new(100.0, 100.0));
+        let (a, _) = cam.generate_ray(&sample(0.0, 0.0));
+        let (b, _) = cam.generate_ray(&sample(100.0, 100.0));
+        assert_eq!(a.d, Vec3::Z);
+        assert_eq!(b.d, Vec3::Z);
+        assert!((a.o - Vec3::new(-1.0, 1.0, 0.0)).length() < 1e-5, "{}", a.o);
+        assert!((b.o - Vec3::new(1.0, -1.0, 0.0)).length() < 1e-5, "{}", b.o);
+    }
+}

@@ -1,1 +1,264 @@
+//! `Integrator "whitted" "integer maxdepth" [5]`: pbrt-v3's Whitted ray tracer and the
+//! `SamplerIntegrator` render loop around it: 16x16 tiles rendered in parallel, each with its
+//! own sampler seeded by the tile index, merged into the film in tile order so the image does
+//! not depend on the number of threads.
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use glam::IVec2;
+use rayon::prelude::*;
+
+use crate::bvh::NO_MATERIAL;
+use crate::bxdf::{Bsdf, BxdfType, TransportMode};
+use crate::film::{Bounds2i, FilmTile};
+use crate::geometry::Ray;
+use crate::interaction::SurfaceInteraction;
+use crate::lights::Light;
+use crate::samplers::Sampler;
+use crate::scene::RenderSetup;
+use crate::spectrum::{is_black, luminance, Spectrum};
+
+/// pbrt-v3's tile size.
+pub const TILE_SIZE: i32 = 16;
+
+/// Rays traced and samples rejected during a render.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    pub camera_rays: u64,
+    pub shadow_rays: u64,
+    pub reflection_rays: u64,
+    pub transmission_rays: u64,
+    /// Samples whose radiance was NaN, infinite or negative and was replaced by black.
+    pub bad_samples: u64,
+    /// The first pixel (in tile order) where that happened.
+    pub first_bad_pixel: Option<IVec2>,
+    /// Whether the render was interrupted before every tile was done.
+    pub partial: bool,
+}
+
+impl RenderStats {
+    fn add(&mut self, o: &RenderStats) {
+        self.camera_rays += o.camera_rays;
+        self.shadow_rays += o.shadow_rays;
+        self.reflection_rays += o.reflection_rays;
+        self.transmission_rays += o.transmission_rays;
+        if self.first_bad_pixel.is_none() {
+            self.first_bad_pixel = o.first_bad_pixel;
+        }
+        self.bad_samples += o.bad_samples;
+        self.partial |= o.partial;
+    }
+
+    #[must_use]
+    pub fn total_rays(&self) -> u64 {
+        self.camera_rays + self.shadow_rays + self.reflection_rays + self.transmission_rays
+    }
+}
+
+/// Progress shared with a reporter thread and the interrupt handler.
+#[derive(Debug, Default)]
+pub struct Progress {
+    pub tiles_done: AtomicUsize,
+    pub tiles_total: AtomicUsize,
+    /// Set to stop the render early; finished tiles are still merged.
+    pub cancel: AtomicBool,
+}
+
+/// The tiles covering `bounds`, in pbrt-v3's order (row by row), with their seeds.
+#[must_use]
+pub fn tiles(bounds: Bounds2i) -> Vec<Bounds2i> {
+    let extent = bounds.max - bounds.min;
+    let n = (extent + IVec2::splat(TILE_SIZE - 1)) / TILE_SIZE;
+    let mut out = Vec::with_capacity((n.x.max(0) * n.y.max(0)) as usize);
+    for ty in 0..n.y {
+        for tx in 0..n.x {
+            let min = bounds.min + IVec2::new(tx, ty) * TILE_SIZE;
+            let max = (min + IVec2::splat(TILE_SIZE)).min(bounds.max);
+            out.push(Bounds2i { min, max });
+        }
+    }
+    out
+}
+
+/// Renders the setup's scene into its film.
+pub fn render(setup: &mut RenderSetup, progress: &Progress) -> RenderStats {
+    let sample_bounds = setup.film.sample_bounds();
+    let tiles = tiles(sample_bounds);
+    progress.tiles_total.store(tiles.len(), Ordering::Relaxed);
+    let whitted = Whitted { setup };
+    let results: Vec<(FilmTile, RenderStats)> = tiles
+        .par_iter()
+        .enumerate()
+        .map(|(i, tile)| {
+            let r = whitted.render_tile(i as u64, *tile, &progress.cancel);
+            progress.tiles_done.fetch_add(1, Ordering::Relaxed);
+            r
+        })
+        .collect();
+    let mut stats = RenderStats::default();
+    for (tile, s) in results {
+        setup.film.merge_tile(tile);
+        stats.add(&s);
+    }
+    stats
+}
+
+struct Whitted<'a> {
+    setup: &'a RenderSetup,
+}
+
+impl Whitted<'_> {
+    fn render_tile(&self, seed: u64, bounds: Bounds2i, cancel: &AtomicBool) -> (FilmTile, RenderStats) {
+        let setup = self.setup;
+        let mut sampler: Sampler = setup.sampler.clone_seeded(seed);
+        let mut film_tile = setup.film.tile(bounds);
+        let mut stats = RenderStats::default();
+        if cancel.load(Ordering::Relaxed) {
+            stats.partial = true;
+            return (film_tile, stats);
+        }
+        let pixel_bounds = setup.whitted.pixel_bounds;
+        for y in bounds.min.y..bounds.max.y {
+            for x in bounds.min.x..bounds.max.x {
+                let pixel = IVec2::new(x, y);
+                sampler.start_pixel(pixel);
+                if x < pixel_bounds.min.x || x >= pixel_bounds.max.x || y < pixel_bounds.min.y || y >= pixel_bounds.max.y
+                {
+                    continue;
+                }
+                loop {
+                    let camera_sample = sampler.get_camera_sample(pixel);
+                    let (mut ray, weight) = setup.camera.generate_ray(&camera_sample);
+                    stats.camera_rays += 1;
+                    let mut l = Spectrum::ZERO;
+                    if weight > 0.0 {
+                        l = self.li(&mut ray, &mut sampler, 0, &mut stats);
+                    }
+                    // Replace unusable radiance by black, as pbrt-v3's render loop does
+                    let y_lum = luminance(l);
+                    if l.is_nan() || y_lum < -1e-5 || y_lum.is_infinite() {
+                        stats.bad_samples += 1;
+                        stats.first_bad_pixel.get_or_insert(pixel);
+                        l = Spectrum::ZERO;
+                    }
+                    film_tile.add_sample(camera_sample.p_film, l, weight);
+                    if !sampler.start_next_sample() {
+                        break;
+                    }
+                }
+            }
+        }
+        (film_tile, stats)
+    }
+
+    /// Whitted's incident radiance along `ray`.
+    fn li(&self, ray: &mut Ray, sampler: &mut Sampler, depth: i32, stats: &mut RenderStats) -> Spectrum {
+        let scene = &self.setup.scene;
+        let mut l = Spectrum::ZERO;
+        // Pass through surfaces without a material (bounded, unlike pbrt-v3, to avoid loops).
+        let mut ray_here = *ray;
+        let mut si = None;
+        for _ in 0..64 {
+            match scene.intersect(&mut ray_here) {
+                None => break,
+                Some(hit) => {
+                    if scene.bvh.primitives[hit.prim as usize].material != NO_MATERIAL {
+                        si = Some(hit);
+                        break;
+                    }
+                    ray_here = hit.spawn_ray(ray_here.d);
+                }
+            }
+        }
+        let Some(si) = si else {
+            for &i in &scene.infinite_lights {
+                l += scene.lights[i].le(ray);
+            }
+            return l;
+        };
+        let prim = &scene.bvh.primitives[si.prim as usize];
+        let material = &scene.materials[prim.material as usize];
+        let bsdf = material.compute_bsdf(&si, TransportMode::Radiance);
+        let wo = si.it.wo;
+        let n = si.shading.n;
+        // Compute emitted light if the ray hit an area light source
+        if let Some(a) = prim.area_light {
+            if let Light::DiffuseArea(area) = &scene.lights[a as usize] {
+                l += area.l(&si.it, wo);
+            }
+        }
+        // Add the contribution of each light source
+        for light in &scene.lights {
+            let u = sampler.get_2d();
+            let Some(ls) = light.sample_li(&si.it, u) else {
+                continue;
+            };
+            if is_black(ls.li) || ls.pdf == 0.0 {
+                continue;
+            }
+            let f = bsdf.f(wo, ls.wi, BxdfType::ALL);
+            if !is_black(f) {
+                stats.shadow_rays += 1;
+                if ls.vis.unoccluded(&scene.bvh) {
+                    l += f * ls.li * ls.wi.dot(n).abs() / ls.pdf;
+                }
+            }
+        }
+        if depth + 1 < self.setup.whitted.max_depth {
+            l += self.specular(&si, &bsdf, BxdfType::REFLECTION, sampler, depth, stats);
+            l += self.specular(&si, &bsdf, BxdfType::TRANSMISSION, sampler, depth, stats);
+        }
+        l
+    }
+
+    /// pbrt-v3's `SpecularReflect`/`SpecularTransmit`: follows the specular lobe of kind `kind`.
+    fn specular(
+        &self,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        kind: BxdfType,
+        sampler: &mut Sampler,
+        depth: i32,
+        stats: &mut RenderStats,
+    ) -> Spectrum {
+        // The sample is drawn even when unused so the sample stream matches pbrt-v3's.
+        let u = sampler.get_2d();
+        let flags = kind | BxdfType::SPECULAR;
+        if bsdf.num_components(flags) == 0 {
+            return Spectrum::ZERO;
+        }
+        let wo = si.it.wo;
+        let ns = si.shading.n;
+        let Some(bs) = bsdf.sample_f(wo, u, flags) else {
+            return Spectrum::ZERO;
+        };
+        let cos = bs.wi.dot(ns).abs();
+        if bs.pdf > 0.0 && !is_black(bs.f) && cos != 0.0 {
+            let mut ray = si.spawn_ray(bs.wi);
+            if kind == BxdfType::REFLECTION {
+                stats.reflection_rays += 1;
+            } else {
+                stats.transmission_rays += 1;
+            }
+            return bs.f * self.li(&mut ray, sampler, depth + 1, stats) * cos / bs.pdf;
+        }
+        Spectrum::ZERO
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiles_cover_bounds_in_row_order() {
+        let b = Bounds2i { min: IVec2::new(-2, -2), max: IVec2::new(258, 100) };
+        let t = tiles(b);
+        assert_eq!(t.len(), 17 * 7);
+        assert_eq!(t[0].min, IVec2::new(-2, -2));
+        assert_eq!(t[1].min, IVec2::new(14, -2));
+        assert_eq!(t[16].max, IVec2::new(258, 14));
+        let area: i64 = t.iter().map(|b| b.area()).sum();
+        assert_eq!(area, b.area());
+    }
+}

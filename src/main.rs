@@ -1,1 +1,282 @@
-fn main() {}
+//! The `pbrt-rs` command: `pbrt-rs [options] scene.pbrt...` renders a pbrt-v3 scene;
+//! `pbrt-rs imgdiff A.exr B.exr` compares two images.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use pbrt_rs::api::{self, Options};
+use pbrt_rs::integrator::{self, Progress, RenderStats};
+use pbrt_rs::{imageio, imgdiff};
+
+/// Renders pbrt-v3 scene files with pbrt-v3's Whitted integrator.
+#[derive(Parser, Debug)]
+#[command(name = "pbrt-rs", version, about)]
+struct Cli {
+    /// Scene files, read in order as one scene.
+    #[arg(required = true)]
+    scenes: Vec<PathBuf>,
+    /// Number of render threads (default: all cores).
+    #[arg(long)]
+    nthreads: Option<usize>,
+    /// Output image (.exr, .png or .pfm); overrides the Film's "filename".
+    #[arg(short = 'o', long = "outfile")]
+    outfile: Option<PathBuf>,
+    /// Samples per pixel, overriding the Sampler's.
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Seed for the samplers' randomization; 0 reproduces pbrt-v3.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// No progress bar, warnings or summary; errors are still printed.
+    #[arg(long)]
+    quiet: bool,
+    /// Render only the part of the image in [x0,x1]x[y0,y1] (NDC, as pbrt-v3).
+    #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"], allow_negative_numbers = true)]
+    cropwindow: Option<Vec<f32>>,
+    /// Print the parsed scene in normalized pbrt-v3 syntax and exit.
+    #[arg(long)]
+    cat: bool,
+    /// Also write a per-pixel variance estimate of the image (EXR) to this file.
+    #[arg(long)]
+    variance: Option<PathBuf>,
+    /// Accepted for pbrt-v3 compatibility; has no effect.
+    #[arg(long, short = 'v')]
+    verbose: bool,
+}
+
+/// `pbrt-rs imgdiff A B [--diff OUT]`: prints MSE, relMSE, MAE, mean ratio and the worst block.
+#[derive(Parser, Debug)]
+#[command(name = "pbrt-rs imgdiff")]
+struct ImgdiffCli {
+    /// The image under test.
+    a: PathBuf,
+    /// The reference image.
+    b: PathBuf,
+    /// Write |A - B| to this image.
+    #[arg(long)]
+    diff: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("imgdiff") {
+        return imgdiff_main(ImgdiffCli::parse_from(args.iter().skip(1)));
+    }
+    let cli = Cli::parse();
+    if cli.cat {
+        return cat_main(&cli.scenes);
+    }
+    render_main(cli)
+}
+
+fn cat_main(scenes: &[PathBuf]) -> ExitCode {
+    let mut writer = pbrt_parser::CatWriter::new();
+    for s in scenes {
+        if let Err(e) = pbrt_parser::parse_file(s, &mut writer) {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    print!("{}", writer.finish());
+    ExitCode::SUCCESS
+}
+
+fn imgdiff_main(cli: ImgdiffCli) -> ExitCode {
+    let read = |p: &Path| imageio::read_image(p).map_err(|e| format!("{}: {e}", p.display()));
+    let (a, b) = match (read(&cli.a), read(&cli.b)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let stats = match imgdiff::diff(&a, &b) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    println!("MSE        {:.6e}", stats.mse);
+    println!("relMSE     {:.6e}", stats.rel_mse);
+    println!("MAE        {:.6e}", stats.mae);
+    println!("mean A     {:.6}", stats.mean_a);
+    println!("mean B     {:.6}", stats.mean_b);
+    println!("mean ratio {:.6}", stats.mean_ratio);
+    println!("max |A-B|  {:.6e}", stats.max_abs);
+    let (bx, by, rel) = stats.worst_block;
+    println!("worst 8x8 block at pixel ({}, {}): relative difference of means {:.4}", bx, by, rel);
+    if let Some(out) = cli.diff {
+        if let Err(e) = imageio::write_image(&out, &imgdiff::difference_image(&a, &b)) {
+            eprintln!("error: {}: {e}", out.display());
+            return ExitCode::FAILURE;
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn render_main(cli: Cli) -> ExitCode {
+    let start = Instant::now();
+    if let Some(n) = cli.nthreads {
+        let n = n.max(1);
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    let options = Options {
+        outfile: cli.outfile.clone(),
+        spp: cli.spp,
+        seed: cli.seed,
+        crop_window: cli.cropwindow.as_ref().map(|c| [c[0], c[1], c[2], c[3]]),
+        print_diagnostics: !cli.quiet,
+    };
+    let mut builder = api::SceneBuilder::new(options.clone());
+    for scene in &cli.scenes {
+        if let Err(e) = pbrt_parser::parse_file(scene, &mut builder) {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    let parse_time = start.elapsed();
+    let errors = builder.error_count();
+    let (mut setup, diagnostics) = match builder.finish() {
+        Ok(r) => r,
+        Err(diags) => {
+            // Errors were printed as they arrived unless --quiet hid them.
+            if cli.quiet {
+                for d in diags.iter().filter(|d| d.severity == pbrt_parser::Severity::Error) {
+                    eprintln!("{d}");
+                }
+            }
+            let n = diags.iter().filter(|d| d.severity == pbrt_parser::Severity::Error).count().max(errors);
+            eprintln!("error: the scene has {n} error(s); nothing rendered");
+            return ExitCode::FAILURE;
+        }
+    };
+    let _ = diagnostics;
+    let build_time = start.elapsed() - parse_time;
+    let out_path = PathBuf::from(setup.film.filename());
+    if let Err(e) = imageio::check_writable(&out_path) {
+        eprintln!("error: cannot write the output image {}: {e}", out_path.display());
+        return ExitCode::FAILURE;
+    }
+    if let Some(v) = &cli.variance {
+        if let Err(e) = imageio::check_writable(v) {
+            eprintln!("error: cannot write the variance image {}: {e}", v.display());
+            return ExitCode::FAILURE;
+        }
+    }
+
+    let progress = Arc::new(Progress::default());
+    let show_progress = !cli.quiet && std::io::stderr().is_terminal();
+    let reporter = show_progress.then(|| spawn_progress_bar(progress.clone()));
+    let render_start = Instant::now();
+    let stats = integrator::render(&mut setup, &progress);
+    let render_time = render_start.elapsed();
+    progress.tiles_total.store(0, Ordering::Relaxed);
+    if let Some(h) = reporter {
+        let _ = h.join();
+    }
+
+    let image = setup.film.image();
+    let summary = match imageio::write_image(&out_path, &image) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: cannot write {}: {e}", out_path.display());
+            return ExitCode::FAILURE;
+        }
+    };
+    if let Some(v) = &cli.variance {
+        if let Err(e) = imageio::write_image(v, &setup.film.variance_image()) {
+            eprintln!("error: cannot write {}: {e}", v.display());
+            return ExitCode::FAILURE;
+        }
+    }
+    if !cli.quiet {
+        print_summary(&out_path, parse_time, build_time, render_time, &stats, summary.clamped_pixels);
+    }
+    if stats.partial {
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}
+
+fn spawn_progress_bar(progress: Arc<Progress>) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let start = Instant::now();
+        loop {
+            std::thread::sleep(Duration::from_millis(200));
+            let total = progress.tiles_total.load(Ordering::Relaxed);
+            let done = progress.tiles_done.load(Ordering::Relaxed);
+            if total == 0 || done >= total {
+                eprint!("\r{:70}\r", "");
+                return;
+            }
+            let frac = done as f64 / total as f64;
+            let elapsed = start.elapsed().as_secs_f64();
+            let eta = if frac > 0.0 { elapsed / frac - elapsed } else { f64::NAN };
+            let width = 40;
+            let filled = (frac * width as f64) as usize;
+            eprint!(
+                "\rRendering [{}{}] {:5.1}%  {:.1}s elapsed, ETA {:.1}s ",
+                "=".repeat(filled),
+                " ".repeat(width - filled),
+                frac * 100.0,
+                elapsed,
+                eta
+            );
+        }
+    })
+}
+
+fn print_summary(
+    out: &Path,
+    parse: Duration,
+    build: Duration,
+    render: Duration,
+    stats: &RenderStats,
+    clamped: usize,
+) {
+    let secs = render.as_secs_f64().max(1e-9);
+    eprintln!("wrote {}{}", out.display(), if stats.partial { " (partial: render interrupted)" } else { "" });
+    eprintln!(
+        "time: parse {:.3}s, scene build {:.3}s, render {:.3}s",
+        parse.as_secs_f64(),
+        build.as_secs_f64(),
+        render.as_secs_f64()
+    );
+    eprintln!(
+        "rays: {} camera, {} shadow, {} reflection, {} transmission; {:.2} Mrays/s",
+        stats.camera_rays,
+        stats.shadow_rays,
+        stats.reflection_rays,
+        stats.transmission_rays,
+        stats.total_rays() as f64 / secs / 1e6
+    );
+    if let Some(kb) = peak_rss_kib() {
+        eprintln!("peak memory: {:.1} MiB", kb as f64 / 1024.0);
+    }
+    if stats.bad_samples > 0 {
+        let p = stats.first_bad_pixel.unwrap_or_default();
+        eprintln!(
+            "warning: {} NaN/Inf/negative radiance samples replaced by black (first at pixel ({}, {}))",
+            stats.bad_samples, p.x, p.y
+        );
+    }
+    if clamped > 0 {
+        eprintln!("note: {clamped} pixels had values outside [0, 1] and were clamped in the 8-bit output");
+    }
+}
+
+/// Peak resident set size from /proc (Linux), in KiB.
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}

@@ -1,0 +1,68 @@
+//! The scene a render reads: primitives in a BVH, lights, materials (pbrt-v3's `Scene`), and
+//! what the integrator needs besides (camera, sampler, film, Whitted settings).
+
+use crate::bvh::Bvh;
+use crate::camera::Camera;
+use crate::film::{Bounds2i, Film};
+use crate::geometry::{Bounds3, Ray};
+use crate::interaction::SurfaceInteraction;
+use crate::lights::Light;
+use crate::materials::Material;
+use crate::samplers::Sampler;
+
+/// Geometry, lights and materials.
+#[derive(Debug, Default)]
+pub struct Scene {
+    pub bvh: Bvh,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub world_bound: Bounds3,
+    /// Indices of lights whose [`Light::le`] can be non-zero (infinite lights).
+    pub infinite_lights: Vec<usize>,
+}
+
+impl Scene {
+    /// Builds the scene and lets each light see the world bounds (pbrt-v3 `Light::Preprocess`).
+    #[must_use]
+    pub fn new(bvh: Bvh, mut lights: Vec<Light>, materials: Vec<Material>) -> Scene {
+        let world_bound = bvh.world_bound();
+        for light in &mut lights {
+            light.preprocess(&world_bound);
+        }
+        let infinite_lights = lights
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.flags().0 & crate::lights::LightFlags::INFINITE.0 != 0)
+            .map(|(i, _)| i)
+            .collect();
+        Scene { bvh, lights, materials, world_bound, infinite_lights }
+    }
+
+    /// The closest intersection along `ray`, shortening `ray.t_max` to it.
+    pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
+        self.bvh.intersect(ray)
+    }
+
+    /// Whether anything blocks `ray` before `ray.t_max`.
+    #[must_use]
+    pub fn intersect_p(&self, ray: &Ray) -> bool {
+        self.bvh.intersect_p(ray)
+    }
+}
+
+/// `Integrator "whitted" "integer maxdepth" [5] "integer pixelbounds" [x0 x1 y0 y1]`.
+#[derive(Clone, Copy, Debug)]
+pub struct WhittedSettings {
+    pub max_depth: i32,
+    pub pixel_bounds: Bounds2i,
+}
+
+/// Everything one render needs, as built from a scene file.
+#[derive(Debug)]
+pub struct RenderSetup {
+    pub scene: Scene,
+    pub camera: Camera,
+    pub sampler: Sampler,
+    pub film: Film,
+    pub whitted: WhittedSettings,
+}
