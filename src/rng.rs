@@ -1,1 +1,278 @@
+//! pbrt-v3's random number generator: O'Neill's PCG32 (XSH-RR output, 64-bit LCG state).
+//!
+//! Every sampler draws from this generator, e.g. `Sampler "random" "integer pixelsamples" [4]`
+//! or the stratified sampler's jitter, and the Halton sampler's digit permutations come from a
+//! default-constructed [`Rng`]. The arithmetic is pbrt-v3's bit for bit, so a given sequence
+//! index yields exactly the numbers pbrt-v3 yields.
 
+/// The largest `f32` below one (`0x1.fffffep-1`); pbrt-v3 clamps `[0,1)` samples to it.
+pub const ONE_MINUS_EPSILON: f32 = f32::from_bits(0x3f7f_ffff);
+
+/// PCG32's initial state when no sequence is chosen.
+const PCG32_DEFAULT_STATE: u64 = 0x853c_49e6_748f_ea9b;
+/// PCG32's default stream increment.
+const PCG32_DEFAULT_STREAM: u64 = 0xda3e_39cb_94b9_5bdb;
+/// The LCG multiplier.
+const PCG32_MULT: u64 = 0x5851_f42d_4c95_7f2d;
+
+/// pbrt-v3's `RNG`: a PCG32 generator with a selectable stream (sequence index).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Rng {
+    state: u64,
+    inc: u64,
+}
+
+impl Default for Rng {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Rng {
+    /// The generator in pbrt-v3's default state (`RNG()`).
+    #[must_use]
+    pub const fn new() -> Self {
+        Rng {
+            state: PCG32_DEFAULT_STATE,
+            inc: PCG32_DEFAULT_STREAM,
+        }
+    }
+
+    /// A generator started on sequence `seq`, as pbrt-v3's `RNG(seq)`.
+    #[must_use]
+    pub fn with_sequence(seq: u64) -> Self {
+        let mut rng = Self::new();
+        rng.set_sequence(seq);
+        rng
+    }
+
+    /// Restarts the generator on sequence `seq` (pbrt-v3 `RNG::SetSequence`).
+    pub fn set_sequence(&mut self, seq: u64) {
+        self.state = 0;
+        self.inc = (seq << 1) | 1;
+        self.uniform_u32();
+        self.state = self.state.wrapping_add(PCG32_DEFAULT_STATE);
+        self.uniform_u32();
+    }
+
+    /// The next 32 uniformly distributed bits.
+    pub fn uniform_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(PCG32_MULT).wrapping_add(self.inc);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+
+    /// A uniform integer in `[0, b)` without modulo bias, drawing as pbrt-v3 does
+    /// (rejection below `2^32 mod b`).
+    ///
+    /// # Panics
+    /// If `b` is zero.
+    pub fn uniform_u32_below(&mut self, b: u32) -> u32 {
+        let threshold = b.wrapping_neg() % b;
+        loop {
+            let r = self.uniform_u32();
+            if r >= threshold {
+                return r % b;
+            }
+        }
+    }
+
+    /// A uniform `f32` in `[0, 1)`: `min(ONE_MINUS_EPSILON, u * 2^-32)`.
+    pub fn uniform_f32(&mut self) -> f32 {
+        // The u32 is rounded to f32 first, as in C++'s `uint32_t * float`.
+        (self.uniform_u32() as f32 * f32::from_bits(0x2f80_0000)).min(ONE_MINUS_EPSILON)
+    }
+
+    /// Skips `delta` outputs forward (or backward, if negative) in O(log |delta|).
+    pub fn advance(&mut self, delta: i64) {
+        let mut cur_mult = PCG32_MULT;
+        let mut cur_plus = self.inc;
+        let mut acc_mult = 1u64;
+        let mut acc_plus = 0u64;
+        let mut delta = delta as u64;
+        while delta > 0 {
+            if delta & 1 != 0 {
+                acc_mult = acc_mult.wrapping_mul(cur_mult);
+                acc_plus = acc_plus.wrapping_mul(cur_mult).wrapping_add(cur_plus);
+            }
+            cur_plus = cur_mult.wrapping_add(1).wrapping_mul(cur_plus);
+            cur_mult = cur_mult.wrapping_mul(cur_mult);
+            delta /= 2;
+        }
+        self.state = acc_mult.wrapping_mul(self.state).wrapping_add(acc_plus);
+    }
+}
+
+/// Mixes pbrt-rs's `--seed` into a pbrt-v3 sequence index.
+///
+/// Seed 0 returns `seq` unchanged so that pbrt-v3's streams are reproduced exactly; any other
+/// seed XORs in a SplitMix64 hash of it, which keeps distinct `seq` values distinct.
+#[must_use]
+pub fn mix_seed(seq: u64, seed: u64) -> u64 {
+    if seed == 0 {
+        seq
+    } else {
+        seq ^ splitmix64(seed)
+    }
+}
+
+/// SplitMix64's finaliser: a cheap bijective 64-bit hash.
+#[must_use]
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An independent, deliberately literal PCG32 (O'Neill's `pcg32_random_r`), used to check
+    /// the optimised one above.
+    struct Reference {
+        state: u64,
+        inc: u64,
+    }
+
+    impl Reference {
+        fn next(&mut self) -> u32 {
+            let old = self.state;
+            self.state = old.wrapping_mul(6364136223846793005).wrapping_add(self.inc);
+            let xorshifted = ((old >> 18) ^ old) >> 27;
+            let xorshifted = xorshifted as u32;
+            let rot = (old >> 59) as u32;
+            let neg = (!rot).wrapping_add(1) & 31;
+            (xorshifted >> rot) | (xorshifted << neg)
+        }
+        fn seeded(initstate: u64, initseq: u64) -> Self {
+            // pcg32_srandom_r: state 0, inc = 2*seq+1, step, add initstate, step.
+            let mut r = Reference {
+                state: 0,
+                inc: (initseq << 1) | 1,
+            };
+            r.next();
+            r.state = r.state.wrapping_add(initstate);
+            r.next();
+            r
+        }
+    }
+
+    #[test]
+    fn constants_match_pbrt() {
+        assert_eq!(PCG32_MULT, 6364136223846793005);
+        assert_eq!(ONE_MINUS_EPSILON, 1.0 - f32::EPSILON / 2.0);
+        assert!(ONE_MINUS_EPSILON < 1.0);
+        assert_eq!(f32::from_bits(0x2f80_0000), 2f32.powi(-32));
+    }
+
+    #[test]
+    fn default_state_first_outputs() {
+        // First output by hand: old = 0x853c49e6748fea9b; the output is
+        // ((old >> 18) ^ old) >> 27 truncated to 32 bits, rotated right by old >> 59 = 16.
+        let old: u64 = 0x853c49e6748fea9b;
+        let xs = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        assert_eq!(rot, 16);
+        let mut rng = Rng::new();
+        assert_eq!(rng.uniform_u32(), xs.rotate_right(16));
+        let mut reference = Reference {
+            state: PCG32_DEFAULT_STATE,
+            inc: PCG32_DEFAULT_STREAM,
+        };
+        let mut rng = Rng::new();
+        for _ in 0..1000 {
+            assert_eq!(rng.uniform_u32(), reference.next());
+        }
+    }
+
+    #[test]
+    fn pcg_reference_vector() {
+        // pcg32-global demo: pcg32_srandom_r(&rng, 42u, 54u) prints 0xa15c02b7 0x7b47f409
+        // 0xba1d3330 0x83d2f293 0xbfa4784b 0xcbed606e as its first outputs.
+        let mut r = Reference::seeded(42, 54);
+        let expected = [
+            0xa15c02b7u32,
+            0x7b47f409,
+            0xba1d3330,
+            0x83d2f293,
+            0xbfa4784b,
+            0xcbed606e,
+        ];
+        for e in expected {
+            assert_eq!(r.next(), e);
+        }
+    }
+
+    #[test]
+    fn set_sequence_matches_reference() {
+        for seq in [0u64, 1, 2, 7, 123456789, u64::MAX >> 1] {
+            let mut rng = Rng::with_sequence(seq);
+            let mut reference = Reference::seeded(PCG32_DEFAULT_STATE, seq);
+            for _ in 0..100 {
+                assert_eq!(rng.uniform_u32(), reference.next(), "seq {seq}");
+            }
+            let mut again = Rng::new();
+            again.set_sequence(seq);
+            assert_eq!(again, Rng::with_sequence(seq));
+        }
+        assert_ne!(Rng::with_sequence(0), Rng::with_sequence(1));
+    }
+
+    #[test]
+    fn below_is_in_range_and_uses_rejection() {
+        let mut rng = Rng::with_sequence(3);
+        for b in [1u32, 2, 3, 5, 7, 100, 1 << 31, u32::MAX] {
+            for _ in 0..200 {
+                assert!(rng.uniform_u32_below(b) < b);
+            }
+        }
+        // b = 1 still draws exactly one number (pbrt's Shuffle relies on that).
+        let mut a = Rng::with_sequence(9);
+        let mut c = a.clone();
+        a.uniform_u32_below(1);
+        c.uniform_u32();
+        assert_eq!(a, c);
+        // Threshold for 3 is 2^32 mod 3 = 1, so only r = 0 is rejected.
+        assert_eq!(3u32.wrapping_neg() % 3, 1);
+    }
+
+    #[test]
+    fn uniform_f32_range() {
+        let mut rng = Rng::new();
+        for _ in 0..10000 {
+            let u = rng.uniform_f32();
+            assert!((0.0..1.0).contains(&u));
+        }
+    }
+
+    #[test]
+    fn advance_equals_stepping() {
+        for k in [0i64, 1, 2, 3, 17, 1000] {
+            let mut a = Rng::with_sequence(5);
+            let mut b = a.clone();
+            a.advance(k);
+            for _ in 0..k {
+                b.uniform_u32();
+            }
+            assert_eq!(a, b, "k = {k}");
+        }
+        let mut a = Rng::with_sequence(11);
+        let start = a.clone();
+        for _ in 0..37 {
+            a.uniform_u32();
+        }
+        a.advance(-37);
+        assert_eq!(a, start);
+    }
+
+    #[test]
+    fn mix_seed_zero_is_identity() {
+        assert_eq!(mix_seed(42, 0), 42);
+        assert_ne!(mix_seed(42, 1), 42);
+        assert_ne!(mix_seed(1, 5), mix_seed(2, 5));
+    }
+}

@@ -1,1 +1,888 @@
+//! pbrt-v3's six samplers, reproducing its sample values exactly.
+//!
+//! | scene directive | variant | pbrt-v3 class |
+//! | --- | --- | --- |
+//! | `Sampler "random" "integer pixelsamples" [4]` | [`Sampler::Random`] | `RandomSampler` |
+//! | `Sampler "stratified" "integer xsamples" [4] "integer ysamples" [4] "bool jitter" "true" "integer dimensions" [4]` | [`Sampler::Stratified`] | `StratifiedSampler` |
+//! | `Sampler "halton" "integer pixelsamples" [16] "bool samplepixelcenter" "false"` (the default sampler) | [`Sampler::Halton`] | `HaltonSampler` |
+//! | `Sampler "sobol" "integer pixelsamples" [16]` | [`Sampler::Sobol`] | `SobolSampler` |
+//! | `Sampler "02sequence"` or `Sampler "lowdiscrepancy"`, `"integer pixelsamples" [16] "integer dimensions" [4]` | [`Sampler::ZeroTwo`] | `ZeroTwoSequenceSampler` |
+//! | `Sampler "maxmindist" "integer pixelsamples" [16] "integer dimensions" [4]` | [`Sampler::MaxMinDist`] | `MaxMinDistSampler` |
+//!
+//! The renderer drives a sampler the way pbrt-v3's `SamplerIntegrator::Render` does: one
+//! [`Sampler::clone_seeded`] per tile with the tile index as seed, then for each pixel
+//! [`Sampler::start_pixel`] and a `loop { get_camera_sample, get_1d/get_2d ...;
+//! if !start_next_sample() { break } }`.
+//!
+//! `seed` (pbrt-rs's `--seed`) is mixed into every random stream with
+//! [`crate::rng::mix_seed`]; seed 0 reproduces pbrt-v3. Sample arrays (`Request1DArray`) are
+//! not ported: the Whitted integrator does not request them (their dimensions are still
+//! skipped the way pbrt-v3's global samplers skip them, see [`GlobalState`]).
 
+use crate::lowdiscrepancy::{compute_radical_inverse_permutations, prime_sum};
+use crate::lowdiscrepancy::{
+    inverse_radical_inverse, radical_inverse, sample_generator_matrix, scrambled_radical_inverse,
+    shuffle, sobol_2d, sobol_sample, van_der_corput, SobolIntervalToIndex, C_MAX_MIN_DIST,
+    NUM_SOBOL_DIMENSIONS, PRIME_TABLE_SIZE,
+};
+use crate::rng::{mix_seed, splitmix64, Rng, ONE_MINUS_EPSILON};
+use glam::{IVec2, Vec2};
+use std::sync::{Arc, OnceLock};
+
+/// pbrt-v3's sampler when the scene names none.
+pub const DEFAULT_SAMPLER_NAME: &str = "halton";
+/// `"integer pixelsamples"` default of `Sampler "random"`.
+pub const RANDOM_DEFAULT_PIXEL_SAMPLES: u32 = 4;
+/// `"integer xsamples"` default of `Sampler "stratified"`.
+pub const STRATIFIED_DEFAULT_X_SAMPLES: u32 = 4;
+/// `"integer ysamples"` default of `Sampler "stratified"`.
+pub const STRATIFIED_DEFAULT_Y_SAMPLES: u32 = 4;
+/// `"bool jitter"` default of `Sampler "stratified"`.
+pub const STRATIFIED_DEFAULT_JITTER: bool = true;
+/// `"integer dimensions"` default of `Sampler "stratified"`.
+pub const STRATIFIED_DEFAULT_DIMENSIONS: u32 = 4;
+/// `"integer pixelsamples"` default of `Sampler "halton"`.
+pub const HALTON_DEFAULT_PIXEL_SAMPLES: u32 = 16;
+/// `"bool samplepixelcenter"` default of `Sampler "halton"`.
+pub const HALTON_DEFAULT_SAMPLE_PIXEL_CENTER: bool = false;
+/// `"integer pixelsamples"` default of `Sampler "sobol"`.
+pub const SOBOL_DEFAULT_PIXEL_SAMPLES: u32 = 16;
+/// `"integer pixelsamples"` default of `Sampler "02sequence"` / `"lowdiscrepancy"`.
+pub const ZERO_TWO_DEFAULT_PIXEL_SAMPLES: u32 = 16;
+/// `"integer dimensions"` default of `Sampler "02sequence"` / `"lowdiscrepancy"`.
+pub const ZERO_TWO_DEFAULT_DIMENSIONS: u32 = 4;
+/// `"integer pixelsamples"` default of `Sampler "maxmindist"`.
+pub const MAX_MIN_DIST_DEFAULT_PIXEL_SAMPLES: u32 = 16;
+/// `"integer dimensions"` default of `Sampler "maxmindist"`.
+pub const MAX_MIN_DIST_DEFAULT_DIMENSIONS: u32 = 4;
+
+/// Order of the two random draws when a pixel sampler (stratified, 02sequence, maxmindist)
+/// runs out of precomputed 2D dimensions.
+///
+/// pbrt-v3 writes `Point2f(rng.UniformFloat(), rng.UniformFloat())`, whose argument order C++
+/// leaves unspecified: GCC (the usual Linux build) evaluates right to left, so `y` gets the
+/// first draw; Clang evaluates left to right. `true` follows GCC.
+pub const PIXEL_SAMPLER_FALLBACK_Y_DRAWN_FIRST: bool = true;
+
+/// What a camera needs from a sampler for one ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraSample {
+    /// Raster-space film position (pixel coordinates plus the in-pixel offset).
+    pub p_film: Vec2,
+    /// Lens position in `[0,1)^2`.
+    pub p_lens: Vec2,
+    /// Time in `[0,1)`.
+    pub time: f32,
+}
+
+/// A closed set of samplers (pbrt-v3's `Sampler` subclasses).
+#[derive(Clone, Debug)]
+pub enum Sampler {
+    /// Independent uniform samples.
+    Random(RandomSampler),
+    /// Jittered strata per dimension, shuffled across pixel samples.
+    Stratified(StratifiedSampler),
+    /// The Halton sequence over the whole image with permuted digits.
+    Halton(HaltonSampler),
+    /// The Sobol' sequence over the whole image.
+    Sobol(SobolSampler),
+    /// Scrambled (0,2)-sequence per pixel.
+    ZeroTwo(ZeroTwoSampler),
+    /// Max-min-distance point sets for the film, (0,2)-sequences elsewhere.
+    MaxMinDist(MaxMinDistSampler),
+}
+
+/// pbrt-v3 `RoundUpPow2` for the sample counts (and `1` for `0`).
+fn round_up_pow2(v: u64) -> u64 {
+    v.max(1).next_power_of_two()
+}
+
+/// pbrt-v3 `Log2Int`: floor of the base-2 logarithm.
+fn log2_int(v: u64) -> u32 {
+    63 - v.max(1).leading_zeros()
+}
+
+/// The generator for a pixel sampler that pbrt-v3 default-constructs.
+fn default_rng(seed: u64) -> Rng {
+    if seed == 0 {
+        Rng::new()
+    } else {
+        Rng::with_sequence(mix_seed(0, seed))
+    }
+}
+
+impl Sampler {
+    /// `Sampler "random"`: `spp` uniform samples per pixel.
+    #[must_use]
+    pub fn random(spp: u32, seed: u64) -> Sampler {
+        Sampler::Random(RandomSampler {
+            spp: u64::from(spp.max(1)),
+            rng: Rng::with_sequence(mix_seed(0, seed)),
+            seed,
+            pixel: IVec2::ZERO,
+            sample_index: 0,
+        })
+    }
+
+    /// `Sampler "stratified"`: `x_samples * y_samples` jittered (or centred) strata in each
+    /// of `dimensions` 1D and 2D dimensions; later dimensions are uniform random.
+    #[must_use]
+    pub fn stratified(
+        x_samples: u32,
+        y_samples: u32,
+        jitter: bool,
+        dimensions: u32,
+        seed: u64,
+    ) -> Sampler {
+        let (x, y) = (x_samples.max(1), y_samples.max(1));
+        let spp = u64::from(x) * u64::from(y);
+        Sampler::Stratified(StratifiedSampler {
+            x_samples: x,
+            y_samples: y,
+            jitter,
+            pixel: PixelSamples::new(
+                spp,
+                dimensions as usize,
+                Rng::with_sequence(mix_seed(0, seed)),
+                seed,
+            ),
+        })
+    }
+
+    /// `Sampler "halton"` over the sample bounds `[min, max)` (the film's sample bounds).
+    /// pbrt-v3 never warns here, so the message is always `None`.
+    #[must_use]
+    pub fn halton(
+        spp: u32,
+        sample_bounds_min: IVec2,
+        sample_bounds_max: IVec2,
+        sample_at_pixel_center: bool,
+        seed: u64,
+    ) -> (Sampler, Option<String>) {
+        let s = HaltonSampler::new(
+            u64::from(spp.max(1)),
+            sample_bounds_max - sample_bounds_min,
+            sample_at_pixel_center,
+            seed,
+        );
+        (Sampler::Halton(s), None)
+    }
+
+    /// `Sampler "sobol"`; `spp` is rounded up to a power of two with pbrt-v3's warning.
+    #[must_use]
+    pub fn sobol(
+        spp: u32,
+        sample_bounds_min: IVec2,
+        sample_bounds_max: IVec2,
+        seed: u64,
+    ) -> (Sampler, Option<String>) {
+        let requested = u64::from(spp);
+        let spp = round_up_pow2(requested);
+        let warning = (!requested.is_power_of_two()).then(|| {
+            format!("Non power-of-two sample count rounded up to {spp} for SobolSampler.")
+        });
+        let diag = sample_bounds_max - sample_bounds_min;
+        let resolution = round_up_pow2(diag.x.max(diag.y).max(1) as u64);
+        let log2_resolution = log2_int(resolution);
+        let s = SobolSampler {
+            global: GlobalState::new(spp),
+            bounds_min: sample_bounds_min,
+            resolution: resolution as f32,
+            indexer: SobolIntervalToIndex::new(log2_resolution),
+            seed,
+        };
+        (Sampler::Sobol(s), warning)
+    }
+
+    /// `Sampler "02sequence"` (alias `"lowdiscrepancy"`); `spp` is rounded up to a power of
+    /// two with pbrt-v3's warning.
+    #[must_use]
+    pub fn zero_two(spp: u32, dimensions: u32, seed: u64) -> (Sampler, Option<String>) {
+        let requested = u64::from(spp);
+        let rounded = round_up_pow2(requested);
+        let warning = (!requested.is_power_of_two()).then(|| {
+            format!("Pixel samples being rounded up to power of 2 (from {requested} to {rounded}).")
+        });
+        let s = ZeroTwoSampler {
+            pixel: PixelSamples::new(rounded, dimensions as usize, default_rng(seed), seed),
+        };
+        (Sampler::ZeroTwo(s), warning)
+    }
+
+    /// `Sampler "maxmindist"`; `spp` is rounded up to a power of two (at most 2^16) with
+    /// pbrt-v3's warnings.
+    ///
+    /// As in pbrt-v3, the film matrix is chosen from the *requested* count: 12 samples use the
+    /// 8-point matrix for 16 samples.
+    #[must_use]
+    pub fn max_min_dist(spp: u32, dimensions: u32, seed: u64) -> (Sampler, Option<String>) {
+        let requested = u64::from(spp.max(1));
+        let mut warnings = Vec::new();
+        let mut n = requested;
+        let tables = C_MAX_MIN_DIST.len() as u32;
+        if log2_int(n) >= tables {
+            warnings.push(format!(
+                "No more than {} samples per pixel are supported with MaxMinDistSampler. Rounding down.",
+                (1u64 << tables) - 1
+            ));
+            // pbrt-v3 would go on to round 2^17 - 1 up to 2^17 and abort; stop at 2^16.
+            n = 1 << (tables - 1);
+        }
+        if !n.is_power_of_two() {
+            n = round_up_pow2(n);
+            warnings.push(format!(
+                "Non power-of-two sample count rounded up to {n} for MaxMinDistSampler."
+            ));
+        }
+        let c_index = (log2_int(requested) as usize).min(C_MAX_MIN_DIST.len() - 1);
+        let s = MaxMinDistSampler {
+            c_pixel: &C_MAX_MIN_DIST[c_index],
+            pixel: PixelSamples::new(n, dimensions as usize, default_rng(seed), seed),
+        };
+        let warning = (!warnings.is_empty()).then(|| warnings.join("\n"));
+        (Sampler::MaxMinDist(s), warning)
+    }
+
+    /// Samples taken in each pixel.
+    #[must_use]
+    pub fn samples_per_pixel(&self) -> u64 {
+        match self {
+            Sampler::Random(s) => s.spp,
+            Sampler::Stratified(s) => s.pixel.spp,
+            Sampler::Halton(s) => s.global.spp,
+            Sampler::Sobol(s) => s.global.spp,
+            Sampler::ZeroTwo(s) => s.pixel.spp,
+            Sampler::MaxMinDist(s) => s.pixel.spp,
+        }
+    }
+
+    /// pbrt-v3's `Sampler::Clone(seed)`: an independent copy for one tile.
+    ///
+    /// Random and pixel samplers restart their generator on sequence `seed` (mixed with the
+    /// `--seed`); Halton and Sobol are deterministic and copy themselves unchanged.
+    #[must_use]
+    pub fn clone_seeded(&self, seed: u64) -> Sampler {
+        let mut s = self.clone();
+        match &mut s {
+            Sampler::Random(r) => r.rng.set_sequence(mix_seed(seed, r.seed)),
+            Sampler::Stratified(r) => r.pixel.reseed(seed),
+            Sampler::ZeroTwo(r) => r.pixel.reseed(seed),
+            Sampler::MaxMinDist(r) => r.pixel.reseed(seed),
+            Sampler::Halton(_) | Sampler::Sobol(_) => {}
+        }
+        s
+    }
+
+    /// Starts sampling pixel `p` at its sample 0.
+    pub fn start_pixel(&mut self, p: IVec2) {
+        match self {
+            Sampler::Random(s) => {
+                s.pixel = p;
+                s.sample_index = 0;
+            }
+            Sampler::Stratified(s) => s.start_pixel(p),
+            Sampler::Halton(s) => {
+                s.global.start_pixel(p);
+                s.global.interval_sample_index = s.index_for_sample(0);
+            }
+            Sampler::Sobol(s) => {
+                s.global.start_pixel(p);
+                s.global.interval_sample_index = s.index_for_sample(0);
+            }
+            Sampler::ZeroTwo(s) => s.start_pixel(p),
+            Sampler::MaxMinDist(s) => s.start_pixel(p),
+        }
+    }
+
+    /// Moves to the pixel's next sample; `false` once all samples were taken.
+    pub fn start_next_sample(&mut self) -> bool {
+        match self {
+            Sampler::Random(s) => {
+                s.sample_index += 1;
+                s.sample_index < s.spp
+            }
+            Sampler::Stratified(s) => s.pixel.start_next_sample(),
+            Sampler::Halton(s) => {
+                let next = s.global.sample_index + 1;
+                s.global.interval_sample_index = s.index_for_sample(next);
+                s.global.advance_to(next)
+            }
+            Sampler::Sobol(s) => {
+                let next = s.global.sample_index + 1;
+                s.global.interval_sample_index = s.index_for_sample(next);
+                s.global.advance_to(next)
+            }
+            Sampler::ZeroTwo(s) => s.pixel.start_next_sample(),
+            Sampler::MaxMinDist(s) => s.pixel.start_next_sample(),
+        }
+    }
+
+    /// Jumps to sample `n` of the current pixel; `false` if `n` is past the last sample.
+    pub fn set_sample_number(&mut self, n: u64) -> bool {
+        match self {
+            Sampler::Random(s) => {
+                s.sample_index = n;
+                n < s.spp
+            }
+            Sampler::Stratified(s) => s.pixel.set_sample_number(n),
+            Sampler::Halton(s) => {
+                s.global.interval_sample_index = s.index_for_sample(n);
+                s.global.advance_to(n)
+            }
+            Sampler::Sobol(s) => {
+                s.global.interval_sample_index = s.index_for_sample(n);
+                s.global.advance_to(n)
+            }
+            Sampler::ZeroTwo(s) => s.pixel.set_sample_number(n),
+            Sampler::MaxMinDist(s) => s.pixel.set_sample_number(n),
+        }
+    }
+
+    /// The next 1D sample dimension, in `[0, 1)`.
+    pub fn get_1d(&mut self) -> f32 {
+        match self {
+            Sampler::Random(s) => s.rng.uniform_f32(),
+            Sampler::Stratified(s) => s.pixel.get_1d(),
+            Sampler::Halton(s) => {
+                let (index, dim) = s.global.next_1d();
+                s.sample_dimension(index, dim)
+            }
+            Sampler::Sobol(s) => {
+                let (index, dim) = s.global.next_1d();
+                s.sample_dimension(index, dim)
+            }
+            Sampler::ZeroTwo(s) => s.pixel.get_1d(),
+            Sampler::MaxMinDist(s) => s.pixel.get_1d(),
+        }
+    }
+
+    /// The next 2D sample dimension, in `[0, 1)^2`.
+    pub fn get_2d(&mut self) -> Vec2 {
+        match self {
+            Sampler::Random(s) => {
+                // pbrt-v3 uses a braced initialiser here: x is drawn first.
+                let x = s.rng.uniform_f32();
+                let y = s.rng.uniform_f32();
+                Vec2::new(x, y)
+            }
+            Sampler::Stratified(s) => s.pixel.get_2d(),
+            Sampler::Halton(s) => {
+                let (index, dim) = s.global.next_2d();
+                Vec2::new(
+                    s.sample_dimension(index, dim),
+                    s.sample_dimension(index, dim + 1),
+                )
+            }
+            Sampler::Sobol(s) => {
+                let (index, dim) = s.global.next_2d();
+                Vec2::new(
+                    s.sample_dimension(index, dim),
+                    s.sample_dimension(index, dim + 1),
+                )
+            }
+            Sampler::ZeroTwo(s) => s.pixel.get_2d(),
+            Sampler::MaxMinDist(s) => s.pixel.get_2d(),
+        }
+    }
+
+    /// pbrt-v3 `GetCameraSample`: film position `p_raster + get_2d()`, then time `get_1d()`,
+    /// then lens `get_2d()`.
+    pub fn get_camera_sample(&mut self, p_raster: IVec2) -> CameraSample {
+        let p_film = p_raster.as_vec2() + self.get_2d();
+        let time = self.get_1d();
+        let p_lens = self.get_2d();
+        CameraSample {
+            p_film,
+            p_lens,
+            time,
+        }
+    }
+}
+
+/// `Sampler "random"`.
+#[derive(Clone, Debug)]
+pub struct RandomSampler {
+    spp: u64,
+    rng: Rng,
+    seed: u64,
+    pixel: IVec2,
+    sample_index: u64,
+}
+
+/// pbrt-v3's `PixelSampler` state: per-pixel tables of precomputed sample values for the
+/// first `n_dimensions` 1D and 2D dimensions (allocated once, refilled per pixel) and a
+/// generator for everything past them.
+#[derive(Clone, Debug)]
+pub struct PixelSamples {
+    spp: u64,
+    n_dimensions: usize,
+    /// Dimension-major: dimension `d`, sample `i` at `d * spp + i`.
+    samples_1d: Vec<f32>,
+    samples_2d: Vec<Vec2>,
+    current_1d: usize,
+    current_2d: usize,
+    sample_index: u64,
+    rng: Rng,
+    seed: u64,
+}
+
+impl PixelSamples {
+    fn new(spp: u64, n_dimensions: usize, rng: Rng, seed: u64) -> Self {
+        let len = spp as usize * n_dimensions;
+        PixelSamples {
+            spp,
+            n_dimensions,
+            samples_1d: vec![0.0; len],
+            samples_2d: vec![Vec2::ZERO; len],
+            current_1d: 0,
+            current_2d: 0,
+            sample_index: 0,
+            rng,
+            seed,
+        }
+    }
+
+    fn reseed(&mut self, tile_seed: u64) {
+        self.rng.set_sequence(mix_seed(tile_seed, self.seed));
+    }
+
+    fn dim_range(&self, d: usize) -> std::ops::Range<usize> {
+        let n = self.spp as usize;
+        d * n..(d + 1) * n
+    }
+
+    fn start(&mut self) {
+        self.sample_index = 0;
+        self.current_1d = 0;
+        self.current_2d = 0;
+    }
+
+    fn start_next_sample(&mut self) -> bool {
+        self.current_1d = 0;
+        self.current_2d = 0;
+        self.sample_index += 1;
+        self.sample_index < self.spp
+    }
+
+    fn set_sample_number(&mut self, n: u64) -> bool {
+        self.current_1d = 0;
+        self.current_2d = 0;
+        self.sample_index = n;
+        n < self.spp
+    }
+
+    fn get_1d(&mut self) -> f32 {
+        if self.current_1d < self.n_dimensions {
+            let v =
+                self.samples_1d[self.current_1d * self.spp as usize + self.sample_index as usize];
+            self.current_1d += 1;
+            v
+        } else {
+            self.rng.uniform_f32()
+        }
+    }
+
+    fn get_2d(&mut self) -> Vec2 {
+        if self.current_2d < self.n_dimensions {
+            let v =
+                self.samples_2d[self.current_2d * self.spp as usize + self.sample_index as usize];
+            self.current_2d += 1;
+            v
+        } else {
+            let first = self.rng.uniform_f32();
+            let second = self.rng.uniform_f32();
+            if PIXEL_SAMPLER_FALLBACK_Y_DRAWN_FIRST {
+                Vec2::new(second, first)
+            } else {
+                Vec2::new(first, second)
+            }
+        }
+    }
+}
+
+/// pbrt-v3 `StratifiedSample1D`: one value per stratum of `[0,1)`, jittered or centred.
+pub fn stratified_sample_1d(samples: &mut [f32], rng: &mut Rng, jitter: bool) {
+    let inv_n = 1.0f32 / samples.len() as f32;
+    for (i, s) in samples.iter_mut().enumerate() {
+        let delta = if jitter { rng.uniform_f32() } else { 0.5 };
+        *s = ((i as f32 + delta) * inv_n).min(ONE_MINUS_EPSILON);
+    }
+}
+
+/// pbrt-v3 `StratifiedSample2D`: one point per cell of an `nx x ny` grid, row by row.
+pub fn stratified_sample_2d(
+    samples: &mut [Vec2],
+    nx: usize,
+    ny: usize,
+    rng: &mut Rng,
+    jitter: bool,
+) {
+    let dx = 1.0f32 / nx as f32;
+    let dy = 1.0f32 / ny as f32;
+    for y in 0..ny {
+        for x in 0..nx {
+            let jx = if jitter { rng.uniform_f32() } else { 0.5 };
+            let jy = if jitter { rng.uniform_f32() } else { 0.5 };
+            samples[y * nx + x] = Vec2::new(
+                ((x as f32 + jx) * dx).min(ONE_MINUS_EPSILON),
+                ((y as f32 + jy) * dy).min(ONE_MINUS_EPSILON),
+            );
+        }
+    }
+}
+
+/// pbrt-v3 `LatinHypercube`: `n_samples` points of `n_dim` values (interleaved), one per
+/// stratum along every axis.
+pub fn latin_hypercube(samples: &mut [f32], n_samples: usize, n_dim: usize, rng: &mut Rng) {
+    let inv_n = 1.0f32 / n_samples as f32;
+    for i in 0..n_samples {
+        for j in 0..n_dim {
+            let sj = (i as f32 + rng.uniform_f32()) * inv_n;
+            samples[n_dim * i + j] = sj.min(ONE_MINUS_EPSILON);
+        }
+    }
+    for i in 0..n_dim {
+        for j in 0..n_samples {
+            let other = j + rng.uniform_u32_below((n_samples - j) as u32) as usize;
+            samples.swap(n_dim * j + i, n_dim * other + i);
+        }
+    }
+}
+
+/// `Sampler "stratified"`.
+#[derive(Clone, Debug)]
+pub struct StratifiedSampler {
+    x_samples: u32,
+    y_samples: u32,
+    jitter: bool,
+    pixel: PixelSamples,
+}
+
+impl StratifiedSampler {
+    fn start_pixel(&mut self, _p: IVec2) {
+        let n = self.pixel.spp as usize;
+        let (nx, ny) = (self.x_samples as usize, self.y_samples as usize);
+        let ps = &mut self.pixel;
+        // Generate single stratified samples for the pixel
+        for d in 0..ps.n_dimensions {
+            let r = ps.dim_range(d);
+            stratified_sample_1d(&mut ps.samples_1d[r.clone()], &mut ps.rng, self.jitter);
+            shuffle(&mut ps.samples_1d[r], n, 1, &mut ps.rng);
+        }
+        for d in 0..ps.n_dimensions {
+            let r = ps.dim_range(d);
+            stratified_sample_2d(
+                &mut ps.samples_2d[r.clone()],
+                nx,
+                ny,
+                &mut ps.rng,
+                self.jitter,
+            );
+            shuffle(&mut ps.samples_2d[r], n, 1, &mut ps.rng);
+        }
+        ps.start();
+    }
+}
+
+/// `Sampler "02sequence"` / `Sampler "lowdiscrepancy"`.
+#[derive(Clone, Debug)]
+pub struct ZeroTwoSampler {
+    pixel: PixelSamples,
+}
+
+impl ZeroTwoSampler {
+    fn start_pixel(&mut self, _p: IVec2) {
+        let n = self.pixel.spp as usize;
+        let ps = &mut self.pixel;
+        // Generate 1D and 2D pixel sample components using the (0,2)-sequence
+        for d in 0..ps.n_dimensions {
+            let r = ps.dim_range(d);
+            van_der_corput(1, n, &mut ps.samples_1d[r], &mut ps.rng);
+        }
+        for d in 0..ps.n_dimensions {
+            let r = ps.dim_range(d);
+            sobol_2d(1, n, &mut ps.samples_2d[r], &mut ps.rng);
+        }
+        ps.start();
+    }
+}
+
+/// `Sampler "maxmindist"`.
+#[derive(Clone, Debug)]
+pub struct MaxMinDistSampler {
+    c_pixel: &'static [u32; 32],
+    pixel: PixelSamples,
+}
+
+impl MaxMinDistSampler {
+    fn start_pixel(&mut self, _p: IVec2) {
+        let n = self.pixel.spp as usize;
+        let ps = &mut self.pixel;
+        if ps.n_dimensions > 0 {
+            // The film dimension: i/N against the max-min-distance generator matrix.
+            let inv_spp = 1.0f32 / n as f32;
+            let r = ps.dim_range(0);
+            for (i, s) in ps.samples_2d[r.clone()].iter_mut().enumerate() {
+                *s = Vec2::new(
+                    i as f32 * inv_spp,
+                    sample_generator_matrix(self.c_pixel, i as u32, 0),
+                );
+            }
+            shuffle(&mut ps.samples_2d[r], n, 1, &mut ps.rng);
+        }
+        // Generate remaining samples
+        for d in 0..ps.n_dimensions {
+            let r = ps.dim_range(d);
+            van_der_corput(1, n, &mut ps.samples_1d[r], &mut ps.rng);
+        }
+        for d in 1..ps.n_dimensions {
+            let r = ps.dim_range(d);
+            sobol_2d(1, n, &mut ps.samples_2d[r], &mut ps.rng);
+        }
+        ps.start();
+    }
+}
+
+/// pbrt-v3's `GlobalSampler` state: the sample's index in the image-wide sequence and the
+/// next dimension to hand out.
+///
+/// Dimensions from `ARRAY_START_DIM` (5) to `array_end_dim` belong to sample arrays; with no
+/// arrays requested the range is empty, but a 2D request starting at dimension 4 still jumps
+/// to 5, exactly as in pbrt-v3.
+#[derive(Clone, Debug)]
+pub struct GlobalState {
+    spp: u64,
+    pixel: IVec2,
+    sample_index: u64,
+    dimension: usize,
+    interval_sample_index: u64,
+    array_end_dim: usize,
+}
+
+const ARRAY_START_DIM: usize = 5;
+
+impl GlobalState {
+    fn new(spp: u64) -> Self {
+        GlobalState {
+            spp,
+            pixel: IVec2::ZERO,
+            sample_index: 0,
+            dimension: 0,
+            interval_sample_index: 0,
+            array_end_dim: ARRAY_START_DIM,
+        }
+    }
+
+    fn start_pixel(&mut self, p: IVec2) {
+        self.pixel = p;
+        self.sample_index = 0;
+        self.dimension = 0;
+    }
+
+    fn advance_to(&mut self, n: u64) -> bool {
+        self.dimension = 0;
+        self.sample_index = n;
+        n < self.spp
+    }
+
+    fn next_1d(&mut self) -> (u64, usize) {
+        if self.dimension >= ARRAY_START_DIM && self.dimension < self.array_end_dim {
+            self.dimension = self.array_end_dim;
+        }
+        let d = self.dimension;
+        self.dimension += 1;
+        (self.interval_sample_index, d)
+    }
+
+    fn next_2d(&mut self) -> (u64, usize) {
+        if self.dimension + 1 >= ARRAY_START_DIM && self.dimension < self.array_end_dim {
+            self.dimension = self.array_end_dim;
+        }
+        let d = self.dimension;
+        self.dimension += 2;
+        (self.interval_sample_index, d)
+    }
+}
+
+/// Largest image extent (per axis) over which Halton samples are spread before repeating.
+const HALTON_MAX_RESOLUTION: i32 = 128;
+
+/// `Sampler "halton"`.
+#[derive(Clone, Debug)]
+pub struct HaltonSampler {
+    global: GlobalState,
+    permutations: Arc<[u16]>,
+    base_scales: [i64; 2],
+    base_exponents: [u32; 2],
+    sample_stride: i64,
+    mult_inverse: [i64; 2],
+    pixel_for_offset: IVec2,
+    offset_for_current_pixel: i64,
+    sample_at_pixel_center: bool,
+}
+
+/// pbrt-v3 `Mod`: the non-negative remainder.
+fn modulo(a: i64, b: i64) -> i64 {
+    let r = a - (a / b) * b;
+    if r < 0 {
+        r + b
+    } else {
+        r
+    }
+}
+
+fn extended_gcd(a: i64, b: i64) -> (i64, i64) {
+    if b == 0 {
+        return (1, 0);
+    }
+    let d = a / b;
+    let (xp, yp) = extended_gcd(b, a % b);
+    (yp, xp - d * yp)
+}
+
+fn multiplicative_inverse(a: i64, n: i64) -> i64 {
+    let (x, _) = extended_gcd(a, n);
+    modulo(x, n)
+}
+
+/// The Halton digit permutations: pbrt-v3's (from a default [`Rng`]) for seed 0, shared by
+/// all samplers; otherwise drawn from a generator on a seed-derived sequence.
+fn halton_permutations(seed: u64) -> Arc<[u16]> {
+    static PBRT: OnceLock<Arc<[u16]>> = OnceLock::new();
+    if seed == 0 {
+        PBRT.get_or_init(|| compute_radical_inverse_permutations(&mut Rng::new()).into())
+            .clone()
+    } else {
+        compute_radical_inverse_permutations(&mut Rng::with_sequence(splitmix64(seed))).into()
+    }
+}
+
+impl HaltonSampler {
+    fn new(spp: u64, res: IVec2, sample_at_pixel_center: bool, seed: u64) -> Self {
+        // Find radical inverse base scales and exponents that cover the sampling area
+        let mut base_scales = [1i64; 2];
+        let mut base_exponents = [0u32; 2];
+        for i in 0..2 {
+            let base = if i == 0 { 2 } else { 3 };
+            let (mut scale, mut exp) = (1i64, 0u32);
+            while scale < i64::from(res[i].min(HALTON_MAX_RESOLUTION)) {
+                scale *= base;
+                exp += 1;
+            }
+            base_scales[i] = scale;
+            base_exponents[i] = exp;
+        }
+        let sample_stride = base_scales[0] * base_scales[1];
+        let mult_inverse = [
+            multiplicative_inverse(base_scales[1], base_scales[0]),
+            multiplicative_inverse(base_scales[0], base_scales[1]),
+        ];
+        HaltonSampler {
+            global: GlobalState::new(spp),
+            permutations: halton_permutations(seed),
+            base_scales,
+            base_exponents,
+            sample_stride,
+            mult_inverse,
+            pixel_for_offset: IVec2::splat(i32::MAX),
+            offset_for_current_pixel: 0,
+            sample_at_pixel_center,
+        }
+    }
+
+    /// The global Halton index of the current pixel's `sample_num`th sample.
+    fn index_for_sample(&mut self, sample_num: u64) -> u64 {
+        let pixel = self.global.pixel;
+        if pixel != self.pixel_for_offset {
+            // Compute the Halton sample offset for the current pixel
+            let mut offset = 0i64;
+            if self.sample_stride > 1 {
+                let pm = [
+                    modulo(i64::from(pixel.x), i64::from(HALTON_MAX_RESOLUTION)),
+                    modulo(i64::from(pixel.y), i64::from(HALTON_MAX_RESOLUTION)),
+                ];
+                for i in 0..2 {
+                    let base = if i == 0 { 2 } else { 3 };
+                    let dim_offset =
+                        inverse_radical_inverse(base, pm[i] as u64, self.base_exponents[i]) as i64;
+                    offset += dim_offset
+                        * (self.sample_stride / self.base_scales[i])
+                        * self.mult_inverse[i];
+                }
+                offset %= self.sample_stride;
+            }
+            self.offset_for_current_pixel = offset;
+            self.pixel_for_offset = pixel;
+        }
+        (self.offset_for_current_pixel + sample_num as i64 * self.sample_stride) as u64
+    }
+
+    /// Dimension `dim` of global sample `index`.
+    ///
+    /// pbrt-v3 aborts past dimension 999 (no more permutations); here such dimensions wrap
+    /// around onto dimensions 2..999.
+    fn sample_dimension(&self, index: u64, dim: usize) -> f32 {
+        if self.sample_at_pixel_center && dim < 2 {
+            return 0.5;
+        }
+        match dim {
+            0 => radical_inverse(0, index >> self.base_exponents[0]),
+            1 => radical_inverse(1, index / self.base_scales[1] as u64),
+            _ => {
+                let dim = if dim < PRIME_TABLE_SIZE {
+                    dim
+                } else {
+                    2 + (dim - 2) % (PRIME_TABLE_SIZE - 2)
+                };
+                let start = prime_sum(dim) as usize;
+                scrambled_radical_inverse(dim, index, &self.permutations[start..])
+            }
+        }
+    }
+}
+
+/// `Sampler "sobol"`.
+#[derive(Clone, Debug)]
+pub struct SobolSampler {
+    global: GlobalState,
+    bounds_min: IVec2,
+    resolution: f32,
+    indexer: SobolIntervalToIndex,
+    seed: u64,
+}
+
+impl SobolSampler {
+    fn index_for_sample(&self, sample_num: u64) -> u64 {
+        self.indexer
+            .index(sample_num, self.global.pixel - self.bounds_min)
+    }
+
+    /// Dimension `dim` of Sobol' sample `index`; the first two are mapped into the pixel.
+    ///
+    /// pbrt-v3 aborts past dimension 1023; here such dimensions wrap onto 2..1023 with an
+    /// XOR scramble derived from the wrap count. A nonzero `--seed` XOR-scrambles dimensions
+    /// from 2 on (dimensions 0 and 1 must stay unscrambled to stay in the pixel).
+    fn sample_dimension(&self, index: u64, dim: usize) -> f32 {
+        let (d, mut scramble) = if dim < NUM_SOBOL_DIMENSIONS {
+            (dim, 0u32)
+        } else {
+            let wraps = (dim - 2) / (NUM_SOBOL_DIMENSIONS - 2);
+            (
+                2 + (dim - 2) % (NUM_SOBOL_DIMENSIONS - 2),
+                splitmix64(wraps as u64) as u32,
+            )
+        };
+        if self.seed != 0 && d >= 2 {
+            scramble ^= splitmix64(mix_seed(d as u64, self.seed)) as u32;
+        }
+        let mut s = sobol_sample(index, d, scramble);
+        if d < 2 {
+            s = s * self.resolution + self.bounds_min[d] as f32;
+            s = (s - self.global.pixel[d] as f32).clamp(0.0, ONE_MINUS_EPSILON);
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {}
