@@ -77,6 +77,13 @@ impl ScalarType {
         !matches!(self, Self::F32 | Self::F64)
     }
 
+    /// The type's name with "a" or "an", for messages.
+    fn with_article(self) -> String {
+        let name = self.name();
+        let article = if name.starts_with('i') { "an" } else { "a" };
+        format!("{article} {name}")
+    }
+
     fn name(self) -> &'static str {
         match self {
             Self::I8 => "char",
@@ -350,8 +357,8 @@ fn float_to_integer(value: f64, at: Location, ty: ScalarType) -> Result<i64, Str
         Ok(value as i64)
     } else {
         Err(format!(
-            "{at}: expected a whole number in a {} value, found {value}",
-            ty.name()
+            "{at}: expected a whole number in {} value, found {value}",
+            ty.with_article()
         ))
     }
 }
@@ -380,9 +387,9 @@ impl<const BIG_ENDIAN: bool> BinaryReader<'_, BIG_ENDIAN> {
             .and_then(|rest| rest.first_chunk::<N>())
             .ok_or_else(|| {
                 format!(
-                    "byte offset {}: unexpected end of file reading a {} value",
+                    "byte offset {}: unexpected end of file reading {} value",
                     self.pos,
-                    ty.name()
+                    ty.with_article()
                 )
             })?;
         self.pos += N;
@@ -497,9 +504,9 @@ impl<'a> AsciiReader<'a> {
         self.skip_whitespace();
         if self.pos >= self.bytes.len() {
             return Err(format!(
-                "line {}: unexpected end of file reading a {} value",
+                "line {}: unexpected end of file reading {} value",
                 self.line,
-                ty.name()
+                ty.with_article()
             ));
         }
         let start = self.pos;
@@ -553,9 +560,9 @@ impl BodyReader for AsciiReader<'_> {
             let token = self.next_token(ty)?;
             parse_float(token).ok_or_else(|| {
                 format!(
-                    "line {}: expected a number for a {} value, found {}",
+                    "line {}: expected a number for {} value, found {}",
                     self.line,
-                    ty.name(),
+                    ty.with_article(),
                     shown(token)
                 )
             })
@@ -568,16 +575,16 @@ impl BodyReader for AsciiReader<'_> {
         if ty.is_integer() {
             parse_integer(token).ok_or_else(|| {
                 format!(
-                    "{at}: expected a whole number for a {} value, found {}",
-                    ty.name(),
+                    "{at}: expected a whole number for {} value, found {}",
+                    ty.with_article(),
                     shown(token)
                 )
             })
         } else {
             let value = parse_float(token).ok_or_else(|| {
                 format!(
-                    "{at}: expected a number for a {} value, found {}",
-                    ty.name(),
+                    "{at}: expected a number for {} value, found {}",
+                    ty.with_article(),
                     shown(token)
                 )
             })?;
