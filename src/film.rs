@@ -165,15 +165,15 @@ pub struct Film {
 /// pbrt's `RGBSpectrum::y()`: luminance with the sRGB/Rec.709 Y weights.
 #[must_use]
 pub fn luminance(l: Vec3) -> f32 {
-    0.212_671 * l.x + 0.715_160 * l.y + 0.072_169 * l.z
+    0.212_671 * l.x + 0.715_16 * l.y + 0.072_169 * l.z
 }
 
 /// pbrt's `RGBToXYZ`.
 #[must_use]
 pub fn rgb_to_xyz(rgb: [f32; 3]) -> [f32; 3] {
     [
-        0.412_453 * rgb[0] + 0.357_580 * rgb[1] + 0.180_423 * rgb[2],
-        0.212_671 * rgb[0] + 0.715_160 * rgb[1] + 0.072_169 * rgb[2],
+        0.412_453 * rgb[0] + 0.357_58 * rgb[1] + 0.180_423 * rgb[2],
+        0.212_671 * rgb[0] + 0.715_16 * rgb[1] + 0.072_169 * rgb[2],
         0.019_334 * rgb[0] + 0.119_193 * rgb[1] + 0.950_227 * rgb[2],
     ]
 }
@@ -182,7 +182,7 @@ pub fn rgb_to_xyz(rgb: [f32; 3]) -> [f32; 3] {
 #[must_use]
 pub fn xyz_to_rgb(xyz: [f32; 3]) -> [f32; 3] {
     [
-        3.240_479 * xyz[0] - 1.537_150 * xyz[1] - 0.498_535 * xyz[2],
+        3.240_479 * xyz[0] - 1.537_15 * xyz[1] - 0.498_535 * xyz[2],
         -0.969_256 * xyz[0] + 1.875_991 * xyz[1] + 0.041_556 * xyz[2],
         0.055_648 * xyz[0] - 0.204_043 * xyz[1] + 1.057_311 * xyz[2],
     ]
