@@ -442,6 +442,17 @@ impl Film {
         }
     }
 
+    /// Writes [`Film::image`] to `"string filename"`, an EXR carrying the crop window's position
+    /// in the full frame as pbrt-v3's does (see [`crate::imageio::write_image_in_frame`]).
+    pub fn write_image(&self) -> Result<crate::imageio::WriteSummary, String> {
+        crate::imageio::write_image_in_frame(
+            std::path::Path::new(&self.filename),
+            &self.image(),
+            self.cropped_pixel_bounds.min,
+            self.full_resolution,
+        )
+    }
+
     /// Per-pixel variance of the pixel's mean sample value, `s^2 / n`, in the units of
     /// [`Film::image`] (times `scale^2`), for Mitsuba-style z-tests against a reference.
     ///

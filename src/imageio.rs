@@ -21,6 +21,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use glam::IVec2;
+
 /// A linear RGB image, row-major with the top row first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
@@ -131,6 +133,19 @@ pub fn to_srgb_byte(v: f32) -> u8 {
 /// The data goes to a temporary file next to `path` that is renamed over `path` once complete;
 /// on any error the temporary file is removed and `path` is untouched.
 pub fn write_image(path: &Path, img: &Image) -> Result<WriteSummary, String> {
+    write_image_in_frame(path, img, IVec2::ZERO, IVec2::ZERO)
+}
+
+/// Like [`write_image`], for an image that is the crop window of a larger frame, as pbrt-v3's
+/// `WriteImage(name, rgb, outputBounds, totalResolution)`: an EXR gets the full frame as its
+/// display window and `origin` as its data window's position; PNG and PFM ignore the frame,
+/// as in pbrt-v3. A `full_resolution` with a zero side means "the image itself".
+pub fn write_image_in_frame(
+    path: &Path,
+    img: &Image,
+    origin: IVec2,
+    full_resolution: IVec2,
+) -> Result<WriteSummary, String> {
     img.check_size()?;
     let format = ImageFormat::from_path(path)?;
     if img.width == 0 || img.height == 0 {
@@ -141,7 +156,9 @@ pub fn write_image(path: &Path, img: &Image) -> Result<WriteSummary, String> {
     }
     let tmp = temp_path(path);
     let result = match format {
-        ImageFormat::Exr => write_exr(&tmp, img).map(|()| WriteSummary::default()),
+        ImageFormat::Exr => {
+            write_exr(&tmp, img, origin, full_resolution).map(|()| WriteSummary::default())
+        }
         ImageFormat::Png => write_png(&tmp, img),
         ImageFormat::Pfm => write_pfm(&tmp, img).map(|()| WriteSummary::default()),
     };
@@ -212,12 +229,31 @@ fn temp_path(path: &Path) -> PathBuf {
     parent_dir(path).join(format!(".{stem}.{}-{n}.tmp.{ext}", std::process::id()))
 }
 
-fn write_exr(path: &Path, img: &Image) -> Result<(), String> {
-    exr::prelude::write_rgb_file(path, img.width, img.height, |x, y| {
-        let p = img.pixels[y * img.width + x];
-        (p[0], p[1], p[2])
-    })
-    .map_err(|e| format!("{}: writing EXR: {e}", path.display()))
+fn write_exr(path: &Path, img: &Image, origin: IVec2, full: IVec2) -> Result<(), String> {
+    use exr::prelude::{
+        Encoding, Image as ExrImage, ImageAttributes, IntegerBounds, Layer, LayerAttributes,
+        SpecificChannels, Vec2 as ExrVec2, WritableImage,
+    };
+    let channels = SpecificChannels::rgb(|p: ExrVec2<usize>| {
+        let v = img.pixels[p.y() * img.width + p.x()];
+        (v[0], v[1], v[2])
+    });
+    let position = ExrVec2(origin.x, origin.y);
+    let layer = Layer::new(
+        (img.width, img.height),
+        LayerAttributes::default().with_position(position),
+        Encoding::default(),
+        channels,
+    );
+    let display = if full.x > 0 && full.y > 0 {
+        IntegerBounds::new(ExrVec2(0, 0), (full.x as usize, full.y as usize))
+    } else {
+        IntegerBounds::new(position, (img.width, img.height))
+    };
+    ExrImage::from_layers(ImageAttributes::new(display), vec![layer])
+        .write()
+        .to_file(path)
+        .map_err(|e| format!("{}: writing EXR: {e}", path.display()))
 }
 
 fn read_exr(path: &Path) -> Result<Image, String> {
@@ -405,6 +441,23 @@ mod tests {
         write_image(&p, &img).unwrap();
         assert_eq!(read_image(&p).unwrap(), img);
         assert_eq!(only_file(&d), vec!["a.exr".to_string()]);
+    }
+
+    #[test]
+    fn exr_crop_frame_round_trip() {
+        let d = test_dir("exr-frame");
+        let img = gradient(6, 4);
+        let p = d.join("crop.exr");
+        write_image_in_frame(&p, &img, IVec2::new(10, 20), IVec2::new(40, 30)).unwrap();
+        // Like pbrt-v3's reader, the data window is what is read back.
+        assert_eq!(read_image(&p).unwrap(), img);
+        let meta = exr::meta::MetaData::read_from_file(&p, false).unwrap();
+        let h = &meta.headers[0];
+        assert_eq!(
+            h.shared_attributes.display_window.size,
+            exr::math::Vec2(40, 30)
+        );
+        assert_eq!(h.own_attributes.layer_position, exr::math::Vec2(10, 20));
     }
 
     #[test]
