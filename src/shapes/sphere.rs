@@ -1,0 +1,286 @@
+//! Spheres (`Shape "sphere" "float radius" [1] "float zmin" [..] "float zmax" [..]
+//! "float phimax" [..]`), after pbrt-v3's `shapes/sphere.cpp`: the ray quadratic is solved in
+//! object space with [`EFloat`] error intervals, partial spheres are clipped in z and phi, and
+//! area lights sample the cone of directions the sphere subtends.
+
+use std::f32::consts::PI;
+
+use glam::{Vec2, Vec3};
+
+use super::efloat::{quadratic, EFloat};
+use super::{area_to_solid_angle, transform_interaction, Hit, Shape, Sphere};
+use crate::geometry::{
+    coordinate_system, gamma, offset_ray_origin, spherical_direction, Bounds3, Ray, Transform,
+};
+use crate::interaction::{Interaction, SurfaceInteraction};
+use crate::sampling::{uniform_cone_pdf, uniform_sample_sphere};
+
+impl Sphere {
+    /// pbrt-v3's constructor (zmin/zmax clamped to [-radius, radius], phimax in degrees).
+    #[must_use]
+    pub fn new(
+        object_to_world: &Transform,
+        reverse_orientation: bool,
+        radius: f32,
+        z_min: f32,
+        z_max: f32,
+        phi_max_deg: f32,
+    ) -> Sphere {
+        let (lo, hi) = (z_min.min(z_max), z_min.max(z_max));
+        Sphere {
+            object_to_world: *object_to_world,
+            world_to_object: object_to_world.inverse(),
+            reverse_orientation,
+            transform_swaps_handedness: object_to_world.swaps_handedness(),
+            radius,
+            z_min: lo.clamp(-radius, radius),
+            z_max: hi.clamp(-radius, radius),
+            theta_min: (lo / radius).clamp(-1.0, 1.0).acos(),
+            theta_max: (hi / radius).clamp(-1.0, 1.0).acos(),
+            phi_max: phi_max_deg.clamp(0.0, 360.0).to_radians(),
+        }
+    }
+
+    #[must_use]
+    pub fn world_bound(&self) -> Bounds3 {
+        let r = self.radius;
+        self.object_to_world.bounds(&Bounds3::from_points(
+            Vec3::new(-r, -r, self.z_min),
+            Vec3::new(r, r, self.z_max),
+        ))
+    }
+
+    #[must_use]
+    pub fn area(&self) -> f32 {
+        self.phi_max * self.radius * (self.z_max - self.z_min)
+    }
+
+    /// The hit point moved back onto the sphere, and its phi in `[0, 2 pi)`.
+    #[inline]
+    fn refine(&self, ray: &Ray, t: f32) -> (Vec3, f32) {
+        let mut p = ray.at(t);
+        // Refine sphere intersection point
+        p *= self.radius / p.length();
+        if p.x == 0.0 && p.y == 0.0 {
+            p.x = 1e-5 * self.radius;
+        }
+        let mut phi = p.y.atan2(p.x);
+        if phi < 0.0 {
+            phi += 2.0 * PI;
+        }
+        (p, phi)
+    }
+
+    #[inline]
+    fn clipped(&self, p: Vec3, phi: f32) -> bool {
+        (self.z_min > -self.radius && p.z < self.z_min)
+            || (self.z_max < self.radius && p.z > self.z_max)
+            || phi > self.phi_max
+    }
+
+    /// On a hit, `data` is the refined object-space point and `extra` its phi.
+    pub fn intersect_hit(&self, r: &Ray) -> Option<Hit> {
+        // Transform the ray to object space
+        let (ray, o_err, d_err) = self.world_to_object.ray_with_error(r);
+
+        // Compute quadratic sphere coefficients with their error intervals
+        let ox = EFloat::new(ray.o.x, o_err.x);
+        let oy = EFloat::new(ray.o.y, o_err.y);
+        let oz = EFloat::new(ray.o.z, o_err.z);
+        let dx = EFloat::new(ray.d.x, d_err.x);
+        let dy = EFloat::new(ray.d.y, d_err.y);
+        let dz = EFloat::new(ray.d.z, d_err.z);
+        let a = dx * dx + dy * dy + dz * dz;
+        let b = 2.0 * (dx * ox + dy * oy + dz * oz);
+        let radius = EFloat::exact(self.radius);
+        let c = ox * ox + oy * oy + oz * oz - radius * radius;
+
+        // Solve quadratic equation for t values
+        let (t0, t1) = quadratic(a, b, c)?;
+
+        // Check quadric shape t0 and t1 for nearest intersection
+        if t0.upper_bound() > ray.t_max || t1.lower_bound() <= 0.0 {
+            return None;
+        }
+        let mut t_hit = t0;
+        if t_hit.lower_bound() <= 0.0 {
+            t_hit = t1;
+            if t_hit.upper_bound() > ray.t_max {
+                return None;
+            }
+        }
+
+        // Compute sphere hit position and phi
+        let (mut p, mut phi) = self.refine(&ray, t_hit.v);
+
+        // Test sphere intersection against clipping parameters, then try the far root
+        if self.clipped(p, phi) {
+            if t_hit == t1 || t1.upper_bound() > ray.t_max {
+                return None;
+            }
+            t_hit = t1;
+            (p, phi) = self.refine(&ray, t_hit.v);
+            if self.clipped(p, phi) {
+                return None;
+            }
+        }
+        Some(Hit {
+            t: t_hit.v,
+            data: p,
+            extra: phi,
+        })
+    }
+
+    pub fn interaction(&self, r: &Ray, hit: &Hit) -> SurfaceInteraction {
+        let p = hit.data;
+        let phi = hit.extra;
+        let (radius, phi_max) = (self.radius, self.phi_max);
+        let dtheta = self.theta_max - self.theta_min;
+
+        // Find parametric representation of sphere hit
+        let u = phi / phi_max;
+        let theta = (p.z / radius).clamp(-1.0, 1.0).acos();
+        let v = (theta - self.theta_min) / dtheta;
+
+        // Compute sphere dpdu and dpdv
+        let inv_z_radius = 1.0 / (p.x * p.x + p.y * p.y).sqrt();
+        let cos_phi = p.x * inv_z_radius;
+        let sin_phi = p.y * inv_z_radius;
+        let dpdu = Vec3::new(-phi_max * p.y, phi_max * p.x, 0.0);
+        let dpdv = dtheta * Vec3::new(p.z * cos_phi, p.z * sin_phi, -radius * theta.sin());
+
+        // Compute sphere dndu and dndv (Weingarten equations)
+        let d2p_duu = -phi_max * phi_max * Vec3::new(p.x, p.y, 0.0);
+        let d2p_duv = dtheta * p.z * phi_max * Vec3::new(-sin_phi, cos_phi, 0.0);
+        let d2p_dvv = -dtheta * dtheta * p;
+        // Coefficients of the fundamental forms
+        let e1 = dpdu.dot(dpdu);
+        let f1 = dpdu.dot(dpdv);
+        let g1 = dpdv.dot(dpdv);
+        let n = dpdu.cross(dpdv).normalize();
+        let e2 = n.dot(d2p_duu);
+        let f2 = n.dot(d2p_duv);
+        let g2 = n.dot(d2p_dvv);
+        let inv_egf2 = 1.0 / (e1 * g1 - f1 * f1);
+        let dndu = (f2 * f1 - e2 * g1) * inv_egf2 * dpdu + (e2 * f1 - f2 * e1) * inv_egf2 * dpdv;
+        let dndv = (g2 * f1 - f2 * g1) * inv_egf2 * dpdu + (f2 * f1 - g2 * e1) * inv_egf2 * dpdv;
+
+        // Compute error bounds for sphere intersection
+        let p_error = gamma(5) * p.abs();
+
+        let si = SurfaceInteraction::new(
+            p,
+            p_error,
+            Vec2::new(u, v),
+            -self.world_to_object.vector(r.d),
+            dpdu,
+            dpdv,
+            dndu,
+            dndv,
+            r.time,
+            self.reverse_orientation ^ self.transform_swaps_handedness,
+        );
+        transform_interaction(&self.object_to_world, &si)
+    }
+
+    /// pbrt-v3's `Sphere::Sample(u, &pdf)`: uniform over the whole sphere, pdf 1 / area.
+    pub fn sample_area(&self, u: Vec2) -> (Interaction, f32) {
+        let mut p_obj = self.radius * uniform_sample_sphere(u);
+        let mut n = self.object_to_world.normal(p_obj).normalize();
+        if self.reverse_orientation {
+            n = -n;
+        }
+        // Reproject p_obj to the sphere surface and compute its error
+        p_obj *= self.radius / p_obj.length();
+        let p_obj_error = gamma(5) * p_obj.abs();
+        let (p, p_error) = self
+            .object_to_world
+            .point_with_prior_error(p_obj, p_obj_error);
+        let it = Interaction {
+            p,
+            p_error,
+            n,
+            ..Default::default()
+        };
+        (it, 1.0 / self.area())
+    }
+
+    /// Whether `reference` (offset off its own surface towards the centre) is inside.
+    fn reference_inside(&self, reference: &Interaction, p_center: Vec3) -> bool {
+        let p_origin = offset_ray_origin(
+            reference.p,
+            reference.p_error,
+            reference.n,
+            p_center - reference.p,
+        );
+        p_origin.distance_squared(p_center) <= self.radius * self.radius
+    }
+
+    /// pbrt-v3's `Sphere::Sample(ref, u, &pdf)`: area sampling from inside, otherwise uniform
+    /// sampling of the subtended cone; returns the point and its solid-angle pdf (may be 0).
+    pub(super) fn sample_from(&self, reference: &Interaction, u: Vec2) -> (Interaction, f32) {
+        let p_center = self.object_to_world.point(Vec3::ZERO);
+
+        // Sample uniformly on sphere if the reference point is inside it
+        if self.reference_inside(reference, p_center) {
+            let (it, pdf) = self.sample_area(u);
+            return (it, area_to_solid_angle(reference, &it, pdf));
+        }
+
+        // Compute coordinate system for sphere sampling
+        let dc = reference.p.distance(p_center);
+        let inv_dc = 1.0 / dc;
+        let wc = (p_center - reference.p) * inv_dc;
+        let (wc_x, wc_y) = coordinate_system(wc);
+
+        // Compute theta and phi values for sample in cone
+        let sin_theta_max = self.radius * inv_dc;
+        let sin_theta_max2 = sin_theta_max * sin_theta_max;
+        let inv_sin_theta_max = 1.0 / sin_theta_max;
+        let cos_theta_max = (1.0 - sin_theta_max2).max(0.0).sqrt();
+        let mut cos_theta = (cos_theta_max - 1.0) * u.x + 1.0;
+        let mut sin_theta2 = 1.0 - cos_theta * cos_theta;
+        if sin_theta_max2 < 0.000_685_23 {
+            // Taylor expansion for small angles (sin^2 of 1.5 degrees), where the direct
+            // formula cancels catastrophically
+            sin_theta2 = sin_theta_max2 * u.x;
+            cos_theta = (1.0 - sin_theta2).sqrt();
+        }
+
+        // Compute angle alpha from center of sphere to sampled point on surface
+        let cos_alpha = sin_theta2 * inv_sin_theta_max
+            + cos_theta
+                * (1.0 - sin_theta2 * inv_sin_theta_max * inv_sin_theta_max)
+                    .max(0.0)
+                    .sqrt();
+        let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
+        let phi = u.y * 2.0 * PI;
+
+        // Compute surface normal and sampled point on sphere
+        let n_world = spherical_direction(sin_alpha, cos_alpha, phi, -wc_x, -wc_y, -wc);
+        let p_world = p_center + self.radius * n_world;
+        let it = Interaction {
+            p: p_world,
+            p_error: gamma(5) * p_world.abs(),
+            n: if self.reverse_orientation {
+                -n_world
+            } else {
+                n_world
+            },
+            ..Default::default()
+        };
+        (it, uniform_cone_pdf(cos_theta_max))
+    }
+
+    /// pbrt-v3's `Sphere::Pdf(ref, wi)`: the generic pdf from inside, the cone's otherwise.
+    pub(super) fn pdf_from(&self, reference: &Interaction, wi: Vec3, shape: &Shape) -> f32 {
+        let p_center = self.object_to_world.point(Vec3::ZERO);
+        if self.reference_inside(reference, p_center) {
+            return shape.pdf_by_intersection(reference, wi);
+        }
+        // Compute general sphere pdf
+        let sin_theta_max2 = self.radius * self.radius / reference.p.distance_squared(p_center);
+        let cos_theta_max = (1.0 - sin_theta_max2).max(0.0).sqrt();
+        uniform_cone_pdf(cos_theta_max)
+    }
+}

@@ -1,0 +1,403 @@
+//! Triangle meshes (`Shape "trianglemesh"`, `Shape "plymesh"`), after pbrt-v3's
+//! `shapes/triangle.cpp`: vertices live in world space, rays are intersected with the
+//! watertight algorithm, and the interaction carries pbrt-v3's shading frame from per-vertex
+//! normals and tangents.
+
+use glam::{DVec2, Vec2, Vec3};
+
+use super::{Hit, Triangle};
+use crate::geometry::{coordinate_system, face_forward, gamma, Bounds3, Ray, Transform};
+use crate::interaction::{Interaction, SurfaceInteraction};
+use crate::sampling::uniform_sample_triangle;
+
+/// A triangle mesh, its vertices transformed to world space at creation as pbrt-v3 does.
+#[derive(Debug)]
+pub struct TriangleMesh {
+    pub indices: Vec<u32>,
+    pub p: Vec<Vec3>,
+    pub n: Option<Vec<Vec3>>,
+    pub s: Option<Vec<Vec3>>,
+    pub uv: Option<Vec<Vec2>>,
+    pub reverse_orientation: bool,
+    pub transform_swaps_handedness: bool,
+}
+
+impl TriangleMesh {
+    /// Builds a mesh from object-space data; `indices.len()` is a multiple of 3 and every index
+    /// is in range (the caller validates), optional arrays have one entry per vertex.
+    ///
+    /// Positions go through `object_to_world` as points, `S` as vectors and `N` as normals
+    /// (not renormalized), as in pbrt-v3's `TriangleMesh` constructor.
+    #[allow(clippy::too_many_arguments)]
+    #[must_use]
+    pub fn new(
+        object_to_world: &Transform,
+        reverse_orientation: bool,
+        indices: Vec<u32>,
+        mut p: Vec<Vec3>,
+        mut n: Option<Vec<Vec3>>,
+        mut s: Option<Vec<Vec3>>,
+        uv: Option<Vec<Vec2>>,
+    ) -> TriangleMesh {
+        // Transform mesh vertices (and normals, tangents) to world space
+        if !object_to_world.is_identity() {
+            for v in &mut p {
+                *v = object_to_world.point(*v);
+            }
+            if let Some(n) = &mut n {
+                for v in n {
+                    *v = object_to_world.normal(*v);
+                }
+            }
+            if let Some(s) = &mut s {
+                for v in s {
+                    *v = object_to_world.vector(*v);
+                }
+            }
+        }
+        TriangleMesh {
+            indices,
+            p,
+            n,
+            s,
+            uv,
+            reverse_orientation,
+            transform_swaps_handedness: object_to_world.swaps_handedness(),
+        }
+    }
+
+    #[must_use]
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Vertex indices of triangle `i`.
+    #[inline]
+    pub(crate) fn vertex_indices(&self, i: u32) -> [usize; 3] {
+        let k = 3 * i as usize;
+        [
+            self.indices[k] as usize,
+            self.indices[k + 1] as usize,
+            self.indices[k + 2] as usize,
+        ]
+    }
+
+    /// World-space vertices of triangle `i`.
+    #[inline]
+    pub(crate) fn vertices(&self, i: u32) -> [Vec3; 3] {
+        let [a, b, c] = self.vertex_indices(i);
+        [self.p[a], self.p[b], self.p[c]]
+    }
+}
+
+/// The `(u, v)` of the three vertices; pbrt-v3's defaults when the mesh has none.
+#[inline]
+fn vertex_uvs(mesh: &TriangleMesh, v: [usize; 3]) -> [Vec2; 3] {
+    match &mesh.uv {
+        Some(uv) => [uv[v[0]], uv[v[1]], uv[v[2]]],
+        None => [Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::ONE],
+    }
+}
+
+/// `dpdu`, `dpdv` from the vertex positions and uvs, with pbrt-v3's fallback to an arbitrary
+/// frame around the geometric normal when the uv parameterization is degenerate. `None` when
+/// that normal is itself degenerate (a zero-area triangle; the hit is bogus).
+#[inline]
+fn partial_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
+    // Compute deltas for triangle partial derivatives
+    let duv02 = uv[0] - uv[2];
+    let duv12 = uv[1] - uv[2];
+    let dp02 = p[0] - p[2];
+    let dp12 = p[1] - p[2];
+    let determinant = duv02.x * duv12.y - duv02.y * duv12.x;
+    let degenerate_uv = determinant.abs() < 1e-8;
+    if !degenerate_uv {
+        let invdet = 1.0 / determinant;
+        let dpdu = (duv12.y * dp02 - duv02.y * dp12) * invdet;
+        let dpdv = (-duv12.x * dp02 + duv02.x * dp12) * invdet;
+        if dpdu.cross(dpdv).length_squared() != 0.0 {
+            return Some((dpdu, dpdv));
+        }
+    }
+    // Handle zero determinant for triangle partial derivative matrix
+    let ng = (p[2] - p[0]).cross(p[1] - p[0]);
+    if ng.length_squared() == 0.0 {
+        return None;
+    }
+    Some(coordinate_system(ng.normalize()))
+}
+
+impl Triangle {
+    #[must_use]
+    pub fn world_bound(&self) -> Bounds3 {
+        let [p0, p1, p2] = self.mesh.vertices(self.index);
+        Bounds3::from_points(p0, p1).union_point(p2)
+    }
+
+    #[must_use]
+    pub fn area(&self) -> f32 {
+        let [p0, p1, p2] = self.mesh.vertices(self.index);
+        0.5 * (p1 - p0).cross(p2 - p0).length()
+    }
+
+    /// The watertight ray-triangle test; on a hit, `data` holds the barycentrics.
+    #[inline]
+    pub fn intersect_hit(&self, ray: &Ray) -> Option<Hit> {
+        let p = self.mesh.vertices(self.index);
+        let (t, b) = intersect_watertight(p, ray)?;
+        // Reject hits on triangles whose normal is degenerate: they would give a NaN frame
+        let n = (p[0] - p[2]).cross(p[1] - p[2]);
+        if n.length_squared() == 0.0 {
+            return None;
+        }
+        let ng = (p[2] - p[0]).cross(p[1] - p[0]);
+        if ng.length_squared() == 0.0 {
+            let v = self.mesh.vertex_indices(self.index);
+            partial_derivatives(p, vertex_uvs(&self.mesh, v))?;
+        }
+        Some(Hit {
+            t,
+            data: b,
+            extra: 0.0,
+        })
+    }
+
+    pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        let mesh = &*self.mesh;
+        let v = mesh.vertex_indices(self.index);
+        let p = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
+        let uv = vertex_uvs(mesh, v);
+        let [b0, b1, b2] = hit.data.to_array();
+
+        // Compute triangle partial derivatives
+        let (dpdu, dpdv) = partial_derivatives(p, uv).unwrap_or((Vec3::X, Vec3::Y));
+
+        // Compute error bounds for triangle intersection
+        let p_abs_sum = (b0 * p[0]).abs() + (b1 * p[1]).abs() + (b2 * p[2]).abs();
+        let p_error = gamma(7) * p_abs_sum;
+
+        // Interpolate (u,v) parametric coordinates and hit point
+        let p_hit = b0 * p[0] + b1 * p[1] + b2 * p[2];
+        let uv_hit = b0 * uv[0] + b1 * uv[1] + b2 * uv[2];
+
+        // Fill in the interaction from the triangle hit
+        let mut si = SurfaceInteraction::new(
+            p_hit,
+            p_error,
+            uv_hit,
+            -ray.d,
+            dpdu,
+            dpdv,
+            Vec3::ZERO,
+            Vec3::ZERO,
+            ray.time,
+            false,
+        );
+
+        // Override surface normal for the triangle
+        let nn = (p[0] - p[2]).cross(p[1] - p[2]);
+        let n = if nn.length_squared() > 0.0 {
+            nn.normalize()
+        } else {
+            si.it.n
+        };
+        si.it.n = n;
+        si.shading.n = n;
+
+        if mesh.n.is_some() || mesh.s.is_some() {
+            // Initialize triangle shading geometry: shading normal ns
+            let ns = match &mesh.n {
+                Some(mn) => {
+                    let ns = b0 * mn[v[0]] + b1 * mn[v[1]] + b2 * mn[v[2]];
+                    if ns.length_squared() > 0.0 {
+                        ns.normalize()
+                    } else {
+                        n
+                    }
+                }
+                None => n,
+            };
+            // Shading tangent ss
+            let mut ss = match &mesh.s {
+                Some(ms) => {
+                    let ss = b0 * ms[v[0]] + b1 * ms[v[1]] + b2 * ms[v[2]];
+                    if ss.length_squared() > 0.0 {
+                        ss.normalize()
+                    } else {
+                        si.dpdu.normalize()
+                    }
+                }
+                None => si.dpdu.normalize(),
+            };
+            // Shading bitangent ts, and ss adjusted to be orthogonal to it
+            let mut ts = ss.cross(ns);
+            if ts.length_squared() > 0.0 {
+                ts = ts.normalize();
+                ss = ts.cross(ns);
+            } else {
+                (ss, ts) = coordinate_system(ns);
+            }
+            // dndu and dndv from the vertex normals
+            let (dndu, dndv) = match &mesh.n {
+                Some(mn) => {
+                    let duv02 = uv[0] - uv[2];
+                    let duv12 = uv[1] - uv[2];
+                    let dn1 = mn[v[0]] - mn[v[2]];
+                    let dn2 = mn[v[1]] - mn[v[2]];
+                    let determinant = duv02.x * duv12.y - duv02.y * duv12.x;
+                    if determinant.abs() < 1e-8 {
+                        (Vec3::ZERO, Vec3::ZERO)
+                    } else {
+                        let inv_det = 1.0 / determinant;
+                        (
+                            (duv12.y * dn1 - duv02.y * dn2) * inv_det,
+                            (-duv12.x * dn1 + duv02.x * dn2) * inv_det,
+                        )
+                    }
+                }
+                None => (Vec3::ZERO, Vec3::ZERO),
+            };
+            si.set_shading_geometry(ss, ts, dndu, dndv, true);
+        }
+
+        // Ensure correct orientation of the geometric normal
+        if mesh.n.is_some() {
+            si.it.n = face_forward(si.it.n, si.shading.n);
+        } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
+            si.it.n = -si.it.n;
+            si.shading.n = -si.shading.n;
+        }
+        si
+    }
+
+    /// pbrt-v3's `Triangle::Sample(u, &pdf)`.
+    pub fn sample_area(&self, u: Vec2) -> (Interaction, f32) {
+        let mesh = &*self.mesh;
+        let v = mesh.vertex_indices(self.index);
+        let [p0, p1, p2] = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
+        let b = uniform_sample_triangle(u);
+        let b2 = 1.0 - b.x - b.y;
+        let p = b.x * p0 + b.y * p1 + b2 * p2;
+        // Compute surface normal for sampled point on triangle
+        let mut n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        if let Some(mn) = &mesh.n {
+            let ns = b.x * mn[v[0]] + b.y * mn[v[1]] + b2 * mn[v[2]];
+            n = face_forward(n, ns);
+        } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
+            n = -n;
+        }
+        // Compute error bounds for sampled point on triangle
+        let p_abs_sum = (b.x * p0).abs() + (b.y * p1).abs() + (b2 * p2).abs();
+        let it = Interaction {
+            p,
+            p_error: gamma(6) * p_abs_sum,
+            n,
+            ..Default::default()
+        };
+        (it, 1.0 / self.area())
+    }
+}
+
+/// The watertight ray-triangle test (pbrt-v3 `Triangle::Intersect`, the book's section
+/// 3.6.2): `t` and the barycentrics `(b0, b1, b2)` of the hit.
+#[inline(always)]
+pub(crate) fn intersect_watertight(p: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec3)> {
+    // Translate vertices based on ray origin
+    let p0t = p[0] - ray.o;
+    let p1t = p[1] - ray.o;
+    let p2t = p[2] - ray.o;
+
+    // Permute components of triangle vertices and ray direction
+    let ad = ray.d.abs();
+    let kz = if ad.x > ad.y {
+        if ad.x > ad.z {
+            0
+        } else {
+            2
+        }
+    } else if ad.y > ad.z {
+        1
+    } else {
+        2
+    };
+    let kx = if kz == 2 { 0 } else { kz + 1 };
+    let ky = if kx == 2 { 0 } else { kx + 1 };
+    let perm = |v: Vec3| Vec3::new(v[kx], v[ky], v[kz]);
+    let d = perm(ray.d);
+    let mut p0t = perm(p0t);
+    let mut p1t = perm(p1t);
+    let mut p2t = perm(p2t);
+
+    // Apply shear transformation to translated vertex positions
+    let sx = -d.x / d.z;
+    let sy = -d.y / d.z;
+    let sz = 1.0 / d.z;
+    p0t.x += sx * p0t.z;
+    p0t.y += sy * p0t.z;
+    p1t.x += sx * p1t.z;
+    p1t.y += sy * p1t.z;
+    p2t.x += sx * p2t.z;
+    p2t.y += sy * p2t.z;
+
+    // Compute edge function coefficients e0, e1, e2
+    let mut e0 = p1t.x * p2t.y - p1t.y * p2t.x;
+    let mut e1 = p2t.x * p0t.y - p2t.y * p0t.x;
+    let mut e2 = p0t.x * p1t.y - p0t.y * p1t.x;
+
+    // Fall back to double precision test at triangle edges
+    if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+        let (q0, q1, q2) = (
+            DVec2::new(p0t.x as f64, p0t.y as f64),
+            DVec2::new(p1t.x as f64, p1t.y as f64),
+            DVec2::new(p2t.x as f64, p2t.y as f64),
+        );
+        e0 = (q1.x * q2.y - q1.y * q2.x) as f32;
+        e1 = (q2.x * q0.y - q2.y * q0.x) as f32;
+        e2 = (q0.x * q1.y - q0.y * q1.x) as f32;
+    }
+
+    // Perform triangle edge and determinant tests
+    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+        return None;
+    }
+    let det = e0 + e1 + e2;
+    if det == 0.0 {
+        return None;
+    }
+
+    // Compute scaled hit distance to triangle and test against ray t range
+    p0t.z *= sz;
+    p1t.z *= sz;
+    p2t.z *= sz;
+    let t_scaled = e0 * p0t.z + e1 * p1t.z + e2 * p2t.z;
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < ray.t_max * det) {
+        return None;
+    }
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > ray.t_max * det) {
+        return None;
+    }
+
+    // Compute barycentric coordinates and t value for triangle intersection
+    let inv_det = 1.0 / det;
+    let b0 = e0 * inv_det;
+    let b1 = e1 * inv_det;
+    let b2 = e2 * inv_det;
+    let t = t_scaled * inv_det;
+
+    // Ensure that computed triangle t is conservatively greater than zero:
+    // delta_z, then delta_x and delta_y, delta_e and finally delta_t
+    let max_zt = p0t.z.abs().max(p1t.z.abs()).max(p2t.z.abs());
+    let delta_z = gamma(3) * max_zt;
+    let max_xt = p0t.x.abs().max(p1t.x.abs()).max(p2t.x.abs());
+    let max_yt = p0t.y.abs().max(p1t.y.abs()).max(p2t.y.abs());
+    let delta_x = gamma(5) * (max_xt + max_zt);
+    let delta_y = gamma(5) * (max_yt + max_zt);
+    let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+    let delta_t =
+        3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+    if t <= delta_t {
+        return None;
+    }
+    Some((t, Vec3::new(b0, b1, b2)))
+}
