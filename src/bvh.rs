@@ -1,12 +1,16 @@
-//! pbrt-v3's bounding volume hierarchy (`Accelerator "bvh"`): SAH build, flattened into a
-//! depth-first array for traversal; closest-hit and any-hit queries.
+//! pbrt-v3's bounding volume hierarchy (`Accelerator "bvh" "integer maxnodeprims" [4]`,
+//! `accelerators/bvh.cpp`): a surface-area-heuristic build over 12 buckets, flattened into a
+//! depth-first array of 32-byte nodes, and closest-hit / any-hit traversal that visits the
+//! near child first.
 //!
-//! STUB: the signatures are the contract; bodies are being written.
-#![allow(unused_variables, dead_code)]
+//! The build is deterministic: large subtrees are built in parallel with rayon, but every
+//! split depends only on the input, so the tree is the same whatever the thread count.
 
-use crate::geometry::{Bounds3, Ray};
+use glam::Vec3;
+
+use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
-use crate::shapes::Shape;
+use crate::shapes::{Hit, Shape};
 
 /// No material (pbrt-v3's `""`/`"none"`/`"interface"` material: the surface only bounds media).
 pub const NO_MATERIAL: u32 = u32::MAX;
@@ -21,29 +25,408 @@ pub struct Primitive {
     pub area_light: Option<u32>,
 }
 
+/// pbrt-v3's `LinearBVHNode`: a leaf's first primitive and count, or an interior node's
+/// second child (the first follows it directly) and split axis.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+struct LinearNode {
+    min: [f32; 3],
+    max: [f32; 3],
+    /// First primitive (leaf) or second child (interior).
+    offset: u32,
+    /// Number of primitives; 0 for interior nodes.
+    n_prims: u16,
+    axis: u8,
+}
+
+const _: () = assert!(std::mem::size_of::<LinearNode>() == 32);
+
+/// Traversal stack depth; the build keeps the tree no deeper than this.
+const STACK_SIZE: usize = 64;
+/// Past this depth the build stops using the SAH and splits by equal counts, which bounds
+/// the tree depth by `SAH_MAX_DEPTH + log2(n)`.
+const SAH_MAX_DEPTH: usize = 32;
+/// Subtrees with at least this many primitives are built in parallel.
+const PARALLEL_THRESHOLD: usize = 64 * 1024;
+/// A leaf never holds more than this (the node's count is 16 bits).
+const MAX_LEAF_PRIMS: usize = 255;
+const N_BUCKETS: usize = 12;
+
 #[derive(Debug, Default)]
 pub struct Bvh {
     pub primitives: Vec<Primitive>,
+    nodes: Vec<LinearNode>,
+}
+
+/// pbrt-v3's `BVHPrimitiveInfo`.
+#[derive(Clone, Copy)]
+struct PrimInfo {
+    bounds: Bounds3,
+    centroid: Vec3,
+    index: u32,
+}
+
+/// pbrt-v3's `BVHBuildNode`.
+enum BuildNode {
+    Leaf {
+        bounds: Bounds3,
+        first: u32,
+        count: u32,
+    },
+    Interior {
+        bounds: Bounds3,
+        axis: u8,
+        children: Box<[BuildNode; 2]>,
+        /// Nodes in this subtree, for flattening.
+        size: u32,
+    },
+}
+
+impl BuildNode {
+    fn size(&self) -> u32 {
+        match self {
+            BuildNode::Leaf { .. } => 1,
+            BuildNode::Interior { size, .. } => *size,
+        }
+    }
 }
 
 impl Bvh {
-    /// SAH build with at most `max_prims_in_node` primitives per leaf (pbrt-v3 default 4).
+    /// SAH build with at most `max_prims_in_node` primitives per leaf (pbrt-v3 default 4;
+    /// clamped to [1, 255]).
+    #[must_use]
     pub fn build(primitives: Vec<Primitive>, max_prims_in_node: usize) -> Bvh {
-        todo!()
+        if primitives.is_empty() {
+            return Bvh::default();
+        }
+        let max_prims = max_prims_in_node.clamp(1, MAX_LEAF_PRIMS);
+        // Initialize primitive information array for the primitives
+        let mut info: Vec<PrimInfo> = primitives
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let bounds = p.shape.world_bound();
+                PrimInfo {
+                    bounds,
+                    centroid: bounds.centroid(),
+                    index: i as u32,
+                }
+            })
+            .collect();
+        // Build the tree; leaves refer to positions in the reordered `info`
+        let root = recursive_build(&mut info, 0, 0, max_prims);
+        // Reorder the primitives as the leaves reference them
+        let mut slots: Vec<Option<Primitive>> = primitives.into_iter().map(Some).collect();
+        let ordered: Vec<Primitive> = info
+            .iter()
+            .map(|pi| slots[pi.index as usize].take().expect("each primitive once"))
+            .collect();
+        drop(info);
+        // Compute the depth-first representation of the tree
+        let mut nodes = Vec::with_capacity(root.size() as usize);
+        flatten(&root, &mut nodes);
+        drop(root);
+        Bvh {
+            primitives: ordered,
+            nodes,
+        }
     }
 
+    /// Bounds of everything in the hierarchy (empty when it has no primitives).
+    #[must_use]
     pub fn world_bound(&self) -> Bounds3 {
-        todo!()
+        self.nodes.first().map_or(Bounds3::EMPTY, |n| Bounds3 {
+            min: Vec3::from(n.min),
+            max: Vec3::from(n.max),
+        })
     }
 
     /// Closest hit; on a hit `ray.t_max` becomes its distance and `SurfaceInteraction::prim`
     /// indexes [`Bvh::primitives`].
     pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
-        todo!()
+        let mut best: Option<(u32, Hit)> = None;
+        self.traverse(ray, |prim, ray| {
+            if let Some(hit) = self.primitives[prim as usize].shape.intersect_hit(ray) {
+                ray.t_max = hit.t;
+                best = Some((prim, hit));
+            }
+            false
+        });
+        let (prim, hit) = best?;
+        let mut si = self.primitives[prim as usize].shape.interaction(ray, &hit);
+        si.prim = prim;
+        Some(si)
     }
 
     /// Whether anything is hit with `t` in `(0, ray.t_max)`; stops at the first hit.
+    #[must_use]
     pub fn intersect_p(&self, ray: &Ray) -> bool {
-        todo!()
+        let mut ray = *ray;
+        let mut any = false;
+        self.traverse(&mut ray, |prim, ray| {
+            any = self.primitives[prim as usize].shape.intersect_p(ray);
+            any
+        });
+        any
+    }
+
+    /// pbrt-v3's traversal loop: `visit(prim, ray)` is called for the primitives of every leaf
+    /// the ray's `[0, t_max)` overlaps, near child first; it may shorten `ray.t_max` and
+    /// returns `true` to stop.
+    #[inline(always)]
+    fn traverse(&self, ray: &mut Ray, mut visit: impl FnMut(u32, &mut Ray) -> bool) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let inv_dir = Vec3::ONE / ray.d;
+        let dir_is_neg = [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0];
+        // Follow ray through BVH nodes to find primitive intersections
+        let mut stack = [0u32; STACK_SIZE];
+        let mut to_visit = 0usize;
+        let mut current = 0usize;
+        loop {
+            let node = &self.nodes[current];
+            if box_hit(node, ray, inv_dir, dir_is_neg) {
+                if node.n_prims > 0 {
+                    // Intersect ray with primitives in leaf BVH node
+                    for i in 0..node.n_prims as u32 {
+                        if visit(node.offset + i, ray) {
+                            return;
+                        }
+                    }
+                    if to_visit == 0 {
+                        break;
+                    }
+                    to_visit -= 1;
+                    current = stack[to_visit] as usize;
+                } else {
+                    // Put far BVH node on the stack, advance to near node
+                    if dir_is_neg[node.axis as usize] {
+                        stack[to_visit] = current as u32 + 1;
+                        current = node.offset as usize;
+                    } else {
+                        stack[to_visit] = node.offset;
+                        current += 1;
+                    }
+                    to_visit += 1;
+                }
+            } else {
+                if to_visit == 0 {
+                    break;
+                }
+                to_visit -= 1;
+                current = stack[to_visit] as usize;
+            }
+        }
+    }
+}
+
+/// pbrt-v3's `Bounds3::IntersectP(ray, invDir, dirIsNeg)`, with the far distances widened by
+/// `1 + 2 gamma(3)` so rounding never culls a box the ray touches.
+#[inline(always)]
+fn box_hit(node: &LinearNode, ray: &Ray, inv_dir: Vec3, neg: [bool; 3]) -> bool {
+    let widen = 1.0 + 2.0 * gamma(3);
+    let (lo, hi) = (&node.min, &node.max);
+    let pick = |axis: usize, far: bool| {
+        if neg[axis] ^ far {
+            hi[axis]
+        } else {
+            lo[axis]
+        }
+    };
+    let mut t_min = (pick(0, false) - ray.o.x) * inv_dir.x;
+    let mut t_max = (pick(0, true) - ray.o.x) * inv_dir.x;
+    let ty_min = (pick(1, false) - ray.o.y) * inv_dir.y;
+    let ty_max = (pick(1, true) - ray.o.y) * inv_dir.y * widen;
+    t_max *= widen;
+    if t_min > ty_max || ty_min > t_max {
+        return false;
+    }
+    if ty_min > t_min {
+        t_min = ty_min;
+    }
+    if ty_max < t_max {
+        t_max = ty_max;
+    }
+    let tz_min = (pick(2, false) - ray.o.z) * inv_dir.z;
+    let tz_max = (pick(2, true) - ray.o.z) * inv_dir.z * widen;
+    if t_min > tz_max || tz_min > t_max {
+        return false;
+    }
+    if tz_min > t_min {
+        t_min = tz_min;
+    }
+    if tz_max < t_max {
+        t_max = tz_max;
+    }
+    t_min < ray.t_max && t_max > 0.0
+}
+
+fn make_leaf(info: &[PrimInfo], bounds: Bounds3, first: usize) -> BuildNode {
+    BuildNode::Leaf {
+        bounds,
+        first: first as u32,
+        count: info.len() as u32,
+    }
+}
+
+/// Which of the 12 buckets a centroid falls in along `dim`.
+#[inline]
+fn bucket_of(centroid_bounds: &Bounds3, c: Vec3, dim: usize) -> usize {
+    let b = (N_BUCKETS as f32 * centroid_bounds.offset(c)[dim]) as usize;
+    b.min(N_BUCKETS - 1)
+}
+
+/// pbrt-v3's `recursiveBuild` over `info` (which starts at position `first` of the whole
+/// array): partitions `info` in place and returns the subtree.
+fn recursive_build(info: &mut [PrimInfo], first: usize, depth: usize, max_prims: usize) -> BuildNode {
+    let n = info.len();
+    // Compute bounds of all primitives in BVH node
+    let bounds = info
+        .iter()
+        .fold(Bounds3::EMPTY, |b, pi| b.union(&pi.bounds));
+    if n == 1 {
+        return make_leaf(info, bounds, first);
+    }
+    // Compute bound of primitive centroids, choose split dimension dim
+    let centroid_bounds = info
+        .iter()
+        .fold(Bounds3::EMPTY, |b, pi| b.union_point(pi.centroid));
+    let dim = centroid_bounds.maximum_extent();
+    let degenerate = !(centroid_bounds.max[dim] > centroid_bounds.min[dim]);
+    if degenerate && n <= MAX_LEAF_PRIMS {
+        // All centroids coincide: no split helps
+        return make_leaf(info, bounds, first);
+    }
+    if depth >= SAH_MAX_DEPTH && n <= max_prims {
+        return make_leaf(info, bounds, first);
+    }
+
+    let mid = if degenerate || n <= 2 || depth >= SAH_MAX_DEPTH {
+        // Partition primitives into equally-sized subsets
+        let mid = n / 2;
+        info.select_nth_unstable_by(mid, |a, b| a.centroid[dim].total_cmp(&b.centroid[dim]));
+        mid
+    } else {
+        // Partition primitives using approximate SAH: bucket the centroids
+        let mut counts = [0usize; N_BUCKETS];
+        let mut bucket_bounds = [Bounds3::EMPTY; N_BUCKETS];
+        for pi in info.iter() {
+            let b = bucket_of(&centroid_bounds, pi.centroid, dim);
+            counts[b] += 1;
+            bucket_bounds[b] = bucket_bounds[b].union(&pi.bounds);
+        }
+        // Compute costs for splitting after each bucket (prefix and suffix sweeps)
+        let mut cost = [0.0f32; N_BUCKETS - 1];
+        let mut below = (0usize, Bounds3::EMPTY);
+        let mut prefix = [(0usize, Bounds3::EMPTY); N_BUCKETS - 1];
+        for i in 0..N_BUCKETS - 1 {
+            below = (below.0 + counts[i], below.1.union(&bucket_bounds[i]));
+            prefix[i] = below;
+        }
+        let mut above = (0usize, Bounds3::EMPTY);
+        let inv_area = 1.0 / bounds.surface_area();
+        for i in (0..N_BUCKETS - 1).rev() {
+            above = (above.0 + counts[i + 1], above.1.union(&bucket_bounds[i + 1]));
+            let (c0, b0) = prefix[i];
+            cost[i] = 1.0
+                + (c0 as f32 * b0.surface_area() + above.0 as f32 * above.1.surface_area())
+                    * inv_area;
+        }
+        // Find bucket to split at that minimizes SAH metric
+        let mut min_cost = cost[0];
+        let mut min_bucket = 0;
+        for (i, &c) in cost.iter().enumerate().skip(1) {
+            if c < min_cost {
+                min_cost = c;
+                min_bucket = i;
+            }
+        }
+        // Either create leaf or split primitives at selected SAH bucket
+        let leaf_cost = n as f32;
+        if n > max_prims || min_cost < leaf_cost {
+            let mid = partition(info, |pi| {
+                bucket_of(&centroid_bounds, pi.centroid, dim) <= min_bucket
+            });
+            if mid == 0 || mid == n {
+                // Only reachable with non-finite input; fall back to equal counts
+                info.select_nth_unstable_by(n / 2, |a, b| {
+                    a.centroid[dim].total_cmp(&b.centroid[dim])
+                });
+                n / 2
+            } else {
+                mid
+            }
+        } else {
+            return make_leaf(info, bounds, first);
+        }
+    };
+
+    let (left, right) = info.split_at_mut(mid);
+    let (c0, c1) = if n >= PARALLEL_THRESHOLD {
+        rayon::join(
+            || recursive_build(left, first, depth + 1, max_prims),
+            || recursive_build(right, first + mid, depth + 1, max_prims),
+        )
+    } else {
+        (
+            recursive_build(left, first, depth + 1, max_prims),
+            recursive_build(right, first + mid, depth + 1, max_prims),
+        )
+    };
+    let size = 1 + c0.size() + c1.size();
+    BuildNode::Interior {
+        bounds,
+        axis: dim as u8,
+        children: Box::new([c0, c1]),
+        size,
+    }
+}
+
+/// In-place partition (like `std::partition`): elements satisfying `pred` first; returns their
+/// count.
+fn partition(info: &mut [PrimInfo], pred: impl Fn(&PrimInfo) -> bool) -> usize {
+    let mut first = 0;
+    for i in 0..info.len() {
+        if pred(&info[i]) {
+            info.swap(first, i);
+            first += 1;
+        }
+    }
+    first
+}
+
+/// pbrt-v3's `flattenBVHTree`: depth-first, the first child right after its parent.
+fn flatten(node: &BuildNode, nodes: &mut Vec<LinearNode>) {
+    match node {
+        BuildNode::Leaf {
+            bounds,
+            first,
+            count,
+        } => nodes.push(LinearNode {
+            min: bounds.min.to_array(),
+            max: bounds.max.to_array(),
+            offset: *first,
+            n_prims: *count as u16,
+            axis: 0,
+        }),
+        BuildNode::Interior {
+            bounds,
+            axis,
+            children,
+            ..
+        } => {
+            let me = nodes.len();
+            nodes.push(LinearNode {
+                min: bounds.min.to_array(),
+                max: bounds.max.to_array(),
+                offset: 0,
+                n_prims: 0,
+                axis: *axis,
+            });
+            flatten(&children[0], nodes);
+            nodes[me].offset = nodes.len() as u32;
+            flatten(&children[1], nodes);
+        }
     }
 }
