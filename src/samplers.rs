@@ -885,4 +885,354 @@ impl SobolSampler {
 }
 
 #[cfg(test)]
-mod tests {}
+mod tests {
+    use super::*;
+    use crate::lowdiscrepancy::{multiply_generator, prime_sum, scrambled_radical_inverse};
+
+    fn all_samplers(seed: u64) -> Vec<Sampler> {
+        let (lo, hi) = (IVec2::ZERO, IVec2::new(16, 8));
+        vec![
+            Sampler::random(8, seed),
+            Sampler::stratified(2, 3, true, 4, seed),
+            Sampler::halton(8, lo, hi, false, seed).0,
+            Sampler::sobol(8, lo, hi, seed).0,
+            Sampler::zero_two(8, 4, seed).0,
+            Sampler::max_min_dist(8, 4, seed).0,
+        ]
+    }
+
+    /// Every value a pixel hands out: per sample, a camera sample and `extra` 2D + 1D pairs.
+    fn pixel_values(s: &mut Sampler, p: IVec2, extra: usize) -> Vec<f32> {
+        let mut out = Vec::new();
+        s.start_pixel(p);
+        loop {
+            let cs = s.get_camera_sample(p);
+            let off = cs.p_film - p.as_vec2();
+            out.extend([off.x, off.y, cs.time, cs.p_lens.x, cs.p_lens.y]);
+            for _ in 0..extra {
+                let u = s.get_2d();
+                out.extend([u.x, u.y, s.get_1d()]);
+            }
+            if !s.start_next_sample() {
+                break;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn values_in_unit_interval() {
+        for seed in [0, 9] {
+            for s in all_samplers(seed) {
+                let mut t = s.clone_seeded(3);
+                for p in [IVec2::new(0, 0), IVec2::new(5, 7), IVec2::new(15, 1)] {
+                    for v in pixel_values(&mut t, p, 12) {
+                        assert!((0.0..1.0).contains(&v), "{v} from {s:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn loops_visit_exactly_spp_samples() {
+        for s in all_samplers(0) {
+            let mut t = s.clone_seeded(0);
+            for p in [IVec2::new(0, 0), IVec2::new(3, 4)] {
+                t.start_pixel(p);
+                let mut n = 1;
+                while t.start_next_sample() {
+                    n += 1;
+                }
+                assert_eq!(n, s.samples_per_pixel());
+            }
+        }
+        assert_eq!(Sampler::stratified(2, 3, true, 4, 0).samples_per_pixel(), 6);
+        let (z, w) = Sampler::zero_two(12, 4, 0);
+        assert_eq!(z.samples_per_pixel(), 16);
+        assert!(w.unwrap().contains("from 12 to 16"));
+        let (m, w) = Sampler::max_min_dist(5, 4, 0);
+        assert_eq!(m.samples_per_pixel(), 8);
+        assert!(w.is_some());
+        let (so, w) = Sampler::sobol(3, IVec2::ZERO, IVec2::new(4, 4), 0);
+        assert_eq!(so.samples_per_pixel(), 4);
+        assert!(w.is_some());
+        assert!(Sampler::sobol(4, IVec2::ZERO, IVec2::new(4, 4), 0)
+            .1
+            .is_none());
+        assert!(Sampler::halton(7, IVec2::ZERO, IVec2::new(4, 4), false, 0)
+            .1
+            .is_none());
+        let mut s = Sampler::halton(4, IVec2::ZERO, IVec2::new(4, 4), false, 0).0;
+        s.start_pixel(IVec2::ZERO);
+        assert!(s.set_sample_number(3));
+        assert!(!s.set_sample_number(4));
+    }
+
+    #[test]
+    fn deterministic_and_clones_independent() {
+        for (a, b) in all_samplers(0).into_iter().zip(all_samplers(0)) {
+            let p = IVec2::new(2, 3);
+            let va = pixel_values(&mut a.clone_seeded(4), p, 6);
+            let vb = pixel_values(&mut b.clone_seeded(4), p, 6);
+            assert_eq!(va, vb);
+            let other = pixel_values(&mut a.clone_seeded(5), p, 6);
+            match a {
+                // Deterministic samplers ignore the clone seed, as in pbrt-v3.
+                Sampler::Halton(_) | Sampler::Sobol(_) => {
+                    assert_eq!(va, other);
+                    let mut t = a.clone();
+                    assert_eq!(pixel_values(&mut t, p, 6), pixel_values(&mut t, p, 6));
+                }
+                _ => assert_ne!(va, other, "{a:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn nonzero_seed_changes_streams() {
+        let p = IVec2::new(1, 1);
+        for (a, b) in all_samplers(0).into_iter().zip(all_samplers(77)) {
+            let va = pixel_values(&mut a.clone_seeded(2), p, 4);
+            let vb = pixel_values(&mut b.clone_seeded(2), p, 4);
+            assert_ne!(va, vb, "{a:?}");
+            let again = pixel_values(&mut all_samplers(77)[0].clone_seeded(2), p, 4);
+            if matches!(b, Sampler::Random(_)) {
+                assert_eq!(vb, again);
+            }
+        }
+    }
+
+    #[test]
+    fn random_matches_pbrt_stream() {
+        let mut s = Sampler::random(4, 0).clone_seeded(6);
+        let mut rng = Rng::with_sequence(6);
+        s.start_pixel(IVec2::new(10, 20));
+        let cs = s.get_camera_sample(IVec2::new(10, 20));
+        let (a, b, c, d, e) = (
+            rng.uniform_f32(),
+            rng.uniform_f32(),
+            rng.uniform_f32(),
+            rng.uniform_f32(),
+            rng.uniform_f32(),
+        );
+        assert_eq!(cs.p_film, Vec2::new(10.0 + a, 20.0 + b));
+        assert_eq!(cs.time, c);
+        assert_eq!(cs.p_lens, Vec2::new(d, e));
+    }
+
+    #[test]
+    fn stratified_draw_order_by_hand() {
+        // One sample, one dimension: StartPixel draws [1D jitter, shuffle, jx, jy, shuffle];
+        // the lens sample is past the tables and falls back to two draws in GCC order.
+        let mut s = Sampler::stratified(1, 1, true, 1, 0).clone_seeded(11);
+        let mut rng = Rng::with_sequence(11);
+        let d: Vec<f32> = (0..7).map(|_| rng.uniform_f32()).collect();
+        s.start_pixel(IVec2::ZERO);
+        let cs = s.get_camera_sample(IVec2::ZERO);
+        assert_eq!(cs.time, d[0]);
+        assert_eq!(cs.p_film, Vec2::new(d[2], d[3]));
+        let lens = if PIXEL_SAMPLER_FALLBACK_Y_DRAWN_FIRST {
+            Vec2::new(d[6], d[5])
+        } else {
+            Vec2::new(d[5], d[6])
+        };
+        assert_eq!(cs.p_lens, lens);
+    }
+
+    #[test]
+    fn stratified_one_sample_per_stratum() {
+        for jitter in [true, false] {
+            let (nx, ny) = (4usize, 3usize);
+            let mut s = Sampler::stratified(nx as u32, ny as u32, jitter, 3, 0).clone_seeded(1);
+            s.start_pixel(IVec2::new(4, 4));
+            let mut cells = vec![[0u32; 3]; nx * ny];
+            let mut strata = vec![[0u32; 3]; nx * ny];
+            loop {
+                for d in 0..3 {
+                    let u = s.get_2d();
+                    cells[(u.y * ny as f32) as usize * nx + (u.x * nx as f32) as usize][d] += 1;
+                    let v = s.get_1d();
+                    strata[(v * (nx * ny) as f32) as usize][d] += 1;
+                    if !jitter {
+                        let fx = u.x * nx as f32 - (u.x * nx as f32).floor();
+                        assert!((fx - 0.5).abs() < 1e-5);
+                    }
+                }
+                if !s.start_next_sample() {
+                    break;
+                }
+            }
+            assert!(cells.iter().all(|c| *c == [1, 1, 1]));
+            assert!(strata.iter().all(|c| *c == [1, 1, 1]));
+        }
+    }
+
+    #[test]
+    fn halton_camera_samples_match_radical_inverses() {
+        // 256x256 image: pbrt-v3 scales base 2 to 128 = 2^7 and base 3 to 243 = 3^5, so the
+        // stride is 31104 and pixel (0,0) takes global indices i * 31104.
+        let (s, _) = Sampler::halton(16, IVec2::ZERO, IVec2::splat(256), false, 0);
+        let perms = compute_radical_inverse_permutations(&mut Rng::new());
+        let mut t = s.clone_seeded(0);
+        t.start_pixel(IVec2::ZERO);
+        for i in 0..16u64 {
+            let cs = t.get_camera_sample(IVec2::ZERO);
+            let idx = i * 128 * 243;
+            let x = radical_inverse(0, i * 243);
+            let y = radical_inverse(1, i * 128);
+            assert_eq!(cs.p_film, Vec2::new(x, y), "sample {i}");
+            let scrambled =
+                |d: usize| scrambled_radical_inverse(d, idx, &perms[prime_sum(d) as usize..]);
+            assert_eq!(cs.time, scrambled(2));
+            assert_eq!(cs.p_lens, Vec2::new(scrambled(3), scrambled(4)));
+            // The next 2D request starts at dimension 4 and so jumps to 5.
+            let u = t.get_2d();
+            assert_eq!(u, Vec2::new(scrambled(5), scrambled(6)));
+            assert_eq!(t.get_1d(), scrambled(7));
+            t.start_next_sample();
+        }
+    }
+
+    #[test]
+    fn halton_pixels_get_their_own_points() {
+        // Each pixel's global indices put the full Halton point inside that pixel.
+        let (s, _) = Sampler::halton(4, IVec2::ZERO, IVec2::new(100, 60), false, 0);
+        let mut t = s.clone_seeded(0);
+        for p in [
+            IVec2::new(0, 0),
+            IVec2::new(3, 5),
+            IVec2::new(99, 59),
+            IVec2::new(64, 1),
+        ] {
+            t.start_pixel(p);
+            for _ in 0..4 {
+                let cs = t.get_camera_sample(p);
+                let Sampler::Halton(h) = &t else {
+                    unreachable!()
+                };
+                let idx = h.global.interval_sample_index;
+                // 100 -> 128 = 2^7, 60 -> 81 = 3^4.
+                let gx = radical_inverse(0, idx) as f64 * 128.0;
+                let gy = radical_inverse(1, idx) as f64 * 81.0;
+                assert_eq!((gx as i32, gy as i32), (p.x, p.y));
+                assert!((gx - f64::from(p.x) - f64::from(cs.p_film.x - p.x as f32)).abs() < 1e-4);
+                t.start_next_sample();
+            }
+        }
+        let (c, _) = Sampler::halton(4, IVec2::ZERO, IVec2::new(8, 8), true, 0);
+        let mut c = c.clone_seeded(0);
+        c.start_pixel(IVec2::new(2, 2));
+        assert_eq!(
+            c.get_camera_sample(IVec2::new(2, 2)).p_film,
+            Vec2::splat(2.5)
+        );
+    }
+
+    fn assert_02_net(points: &[Vec2]) {
+        let n = points.len();
+        let k = n.trailing_zeros();
+        for split in 0..=k {
+            let (nx, ny) = (1usize << split, 1usize << (k - split));
+            let mut seen = vec![false; n];
+            for p in points {
+                let cell = (p.x * nx as f32) as usize * ny + (p.y * ny as f32) as usize;
+                assert!(!seen[cell], "two points in one {nx}x{ny} box");
+                seen[cell] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn zero_two_pixel_samples_are_02_nets() {
+        let (s, _) = Sampler::zero_two(16, 2, 0);
+        let mut t = s.clone_seeded(8);
+        t.start_pixel(IVec2::new(7, 7));
+        let (mut film, mut lens, mut times) = (vec![], vec![], vec![]);
+        loop {
+            let cs = t.get_camera_sample(IVec2::new(7, 7));
+            film.push(cs.p_film - Vec2::splat(7.0));
+            lens.push(cs.p_lens);
+            times.push(cs.time);
+            if !t.start_next_sample() {
+                break;
+            }
+        }
+        assert_02_net(&film);
+        assert_02_net(&lens);
+        let mut strata: Vec<usize> = times.iter().map(|t| (t * 16.0) as usize).collect();
+        strata.sort_unstable();
+        assert_eq!(strata, (0..16).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn max_min_dist_film_points_are_the_matrix_points() {
+        let (s, _) = Sampler::max_min_dist(16, 2, 0);
+        let mut t = s.clone_seeded(2);
+        t.start_pixel(IVec2::ZERO);
+        let mut film = vec![];
+        loop {
+            film.push(t.get_camera_sample(IVec2::ZERO).p_film);
+            if !t.start_next_sample() {
+                break;
+            }
+        }
+        let mut expected: Vec<(u32, u32)> = (0..16u32)
+            .map(|i| {
+                let y = multiply_generator(&C_MAX_MIN_DIST[4], i) as f32 * 2f32.powi(-32);
+                ((i as f32 / 16.0).to_bits(), y.to_bits())
+            })
+            .collect();
+        let mut got: Vec<(u32, u32)> = film
+            .iter()
+            .map(|p| (p.x.to_bits(), p.y.to_bits()))
+            .collect();
+        expected.sort_unstable();
+        got.sort_unstable();
+        assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn sobol_samples_stay_in_pixel_and_form_nets() {
+        let (s, _) = Sampler::sobol(16, IVec2::ZERO, IVec2::new(4, 3), 0);
+        let mut t = s.clone_seeded(0);
+        for p in [IVec2::new(0, 0), IVec2::new(1, 2), IVec2::new(3, 2)] {
+            t.start_pixel(p);
+            let mut offsets = vec![];
+            loop {
+                let cs = t.get_camera_sample(p);
+                let off = cs.p_film - p.as_vec2();
+                assert!(off.cmpge(Vec2::ZERO).all() && off.cmplt(Vec2::ONE).all());
+                offsets.push(off);
+                if !t.start_next_sample() {
+                    break;
+                }
+            }
+            assert_02_net(&offsets);
+        }
+        // Sample 0 of pixel (0,0) is the sequence's first point: dims 2.. are all zero.
+        t.start_pixel(IVec2::ZERO);
+        let cs = t.get_camera_sample(IVec2::ZERO);
+        assert_eq!(
+            (cs.p_film, cs.time, cs.p_lens),
+            (Vec2::ZERO, 0.0, Vec2::ZERO)
+        );
+    }
+
+    #[test]
+    fn high_dimensions_fall_back_without_panicking() {
+        let lo = IVec2::ZERO;
+        for s in [
+            Sampler::halton(2, lo, IVec2::splat(4), false, 0).0,
+            Sampler::sobol(2, lo, IVec2::splat(4), 0).0,
+        ] {
+            let mut t = s.clone_seeded(0);
+            t.start_pixel(IVec2::ONE);
+            t.start_next_sample();
+            for _ in 0..1100 {
+                let v = t.get_1d();
+                assert!((0.0..=1.0).contains(&v));
+            }
+        }
+    }
+}
