@@ -43,6 +43,24 @@ pub const MAX_PIXELS: i64 = 1 << 28;
 /// pbrt-v3's "float diagonal" default, in millimetres.
 pub const DEFAULT_DIAGONAL_MM: f32 = 35.0;
 
+/// pbrt-v3's `CreateFilm` defaults for the `Film "image"` parameters.
+pub mod defaults {
+    /// `"integer xresolution"`.
+    pub const XRESOLUTION: i32 = 1280;
+    /// `"integer yresolution"`.
+    pub const YRESOLUTION: i32 = 720;
+    /// `"string filename"`.
+    pub const FILENAME: &str = "pbrt.exr";
+    /// `"float cropwindow"` `[x0 x1 y0 y1]`.
+    pub const CROP_WINDOW: [f32; 4] = [0.0, 1.0, 0.0, 1.0];
+    /// `"float scale"`.
+    pub const SCALE: f32 = 1.0;
+    /// `"float maxsampleluminance"`: no clamping.
+    pub const MAX_SAMPLE_LUMINANCE: f32 = f32::INFINITY;
+    /// `"float diagonal"`, in millimetres.
+    pub const DIAGONAL_MM: f32 = super::DEFAULT_DIAGONAL_MM;
+}
+
 /// Longest span of pixels one sample can touch along an axis: `2 * MAX_RADIUS + 1`, plus slack.
 const MAX_FOOTPRINT: usize = 2 * crate::filters::MAX_RADIUS as usize + 2;
 
