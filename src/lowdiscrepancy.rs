@@ -469,7 +469,7 @@ pub fn sobol_sample(index: u64, dimension: usize, scramble: u32) -> f32 {
 pub struct SobolIntervalToIndex {
     m: u32,
     /// `inverse[k]`: the low `2m` index bits that move the sample into cell bit `k` only.
-    inverse: [u64; 64],
+    inverse: Vec<u64>,
 }
 
 impl SobolIntervalToIndex {
@@ -479,7 +479,7 @@ impl SobolIntervalToIndex {
     pub fn new(log2_resolution: u32) -> Self {
         let m = log2_resolution.min(16);
         let n = 2 * m as usize;
-        let mut inverse = [0u64; 64];
+        let mut inverse = vec![0u64; n];
         // Gauss-Jordan elimination on the columns g(e_c), tracking which index bits built them.
         let mut cols: Vec<(u64, u64)> = (0..n)
             .map(|c| (Self::cell_bits(m, 1 << c), 1 << c))

@@ -165,7 +165,7 @@ mod tests {
     fn constants_match_pbrt() {
         assert_eq!(PCG32_MULT, 6364136223846793005);
         assert_eq!(ONE_MINUS_EPSILON, 1.0 - f32::EPSILON / 2.0);
-        assert!(ONE_MINUS_EPSILON < 1.0);
+        const { assert!(ONE_MINUS_EPSILON < 1.0) };
         assert_eq!(f32::from_bits(0x2f80_0000), 2f32.powi(-32));
     }
 

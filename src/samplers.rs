@@ -801,10 +801,9 @@ impl HaltonSampler {
                     modulo(i64::from(pixel.x), i64::from(HALTON_MAX_RESOLUTION)),
                     modulo(i64::from(pixel.y), i64::from(HALTON_MAX_RESOLUTION)),
                 ];
-                for i in 0..2 {
-                    let base = if i == 0 { 2 } else { 3 };
+                for (i, (base, p)) in [2u64, 3].into_iter().zip(pm).enumerate() {
                     let dim_offset =
-                        inverse_radical_inverse(base, pm[i] as u64, self.base_exponents[i]) as i64;
+                        inverse_radical_inverse(base, p as u64, self.base_exponents[i]) as i64;
                     offset += dim_offset
                         * (self.sample_stride / self.base_scales[i])
                         * self.mult_inverse[i];
