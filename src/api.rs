@@ -279,7 +279,7 @@ impl SceneBuilder {
 
     fn make_film(&mut self, params: &ParamSet, loc: &Loc, filter: Filter) -> Result<Film, String> {
         let mut filename = params.find_one_string("filename", "");
-        if let Some(out) = &self.options.outfile {
+        if let Some(out) = self.options.outfile.clone() {
             if !filename.is_empty() {
                 self.warn(loc, format!("output filename \"{}\" from the command line overrides \"{filename}\" from the scene", out.display()));
             }
@@ -309,7 +309,7 @@ impl SceneBuilder {
     }
 
     fn make_sampler(&mut self, name: &str, params: &ParamSet, loc: &Loc, bounds: Bounds2i) -> Sampler {
-        use crate::samplers::defaults as d;
+        use crate::samplers as d;
         let seed = self.options.seed;
         let spp_override = self.options.spp;
         let spp = |def: u32| -> u32 {
@@ -317,24 +317,24 @@ impl SceneBuilder {
         };
         let (sampler, warning) = match name {
             "halton" => {
-                let center = params.find_one_bool("samplepixelcenter", false);
-                Sampler::halton(spp(d::HALTON_SPP), bounds.min, bounds.max, center, seed)
+                let center = params.find_one_bool("samplepixelcenter", d::HALTON_DEFAULT_SAMPLE_PIXEL_CENTER);
+                Sampler::halton(spp(d::HALTON_DEFAULT_PIXEL_SAMPLES), bounds.min, bounds.max, center, seed)
             }
-            "sobol" => Sampler::sobol(spp(d::SOBOL_SPP), bounds.min, bounds.max, seed),
-            "random" => (Sampler::random(spp(d::RANDOM_SPP), seed), None),
+            "sobol" => Sampler::sobol(spp(d::SOBOL_DEFAULT_PIXEL_SAMPLES), bounds.min, bounds.max, seed),
+            "random" => (Sampler::random(spp(d::RANDOM_DEFAULT_PIXEL_SAMPLES), seed), None),
             "lowdiscrepancy" | "02sequence" => {
-                let dims = params.find_one_int("dimensions", d::DIMENSIONS as i32).max(1) as u32;
-                Sampler::zero_two(spp(d::ZERO_TWO_SPP), dims, seed)
+                let dims = params.find_one_int("dimensions", d::ZERO_TWO_DEFAULT_DIMENSIONS as i32).max(1) as u32;
+                Sampler::zero_two(spp(d::ZERO_TWO_DEFAULT_PIXEL_SAMPLES), dims, seed)
             }
             "maxmindist" => {
-                let dims = params.find_one_int("dimensions", d::DIMENSIONS as i32).max(1) as u32;
-                Sampler::max_min_dist(spp(d::MAX_MIN_DIST_SPP), dims, seed)
+                let dims = params.find_one_int("dimensions", d::MAX_MIN_DIST_DEFAULT_DIMENSIONS as i32).max(1) as u32;
+                Sampler::max_min_dist(spp(d::MAX_MIN_DIST_DEFAULT_PIXEL_SAMPLES), dims, seed)
             }
             "stratified" => {
-                let jitter = params.find_one_bool("jitter", true);
-                let mut xs = params.find_one_int("xsamples", d::STRATIFIED_SAMPLES as i32).max(1) as u32;
-                let mut ys = params.find_one_int("ysamples", d::STRATIFIED_SAMPLES as i32).max(1) as u32;
-                let dims = params.find_one_int("dimensions", d::DIMENSIONS as i32).max(1) as u32;
+                let jitter = params.find_one_bool("jitter", d::STRATIFIED_DEFAULT_JITTER);
+                let mut xs = params.find_one_int("xsamples", d::STRATIFIED_DEFAULT_X_SAMPLES as i32).max(1) as u32;
+                let mut ys = params.find_one_int("ysamples", d::STRATIFIED_DEFAULT_Y_SAMPLES as i32).max(1) as u32;
+                let dims = params.find_one_int("dimensions", d::STRATIFIED_DEFAULT_DIMENSIONS as i32).max(1) as u32;
                 let mut warning = None;
                 if let Some(n) = spp_override {
                     let side = (n as f32).sqrt().round().max(1.0) as u32;
@@ -348,7 +348,7 @@ impl SceneBuilder {
             }
             _ => {
                 self.warn(loc, format!("sampler \"{name}\" unknown; using \"halton\""));
-                Sampler::halton(spp(d::HALTON_SPP), bounds.min, bounds.max, false, seed)
+                Sampler::halton(spp(d::HALTON_DEFAULT_PIXEL_SAMPLES), bounds.min, bounds.max, false, seed)
             }
         };
         if let Some(w) = warning {
