@@ -103,3 +103,152 @@ impl Material {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bxdf::{Bxdf, BxdfType};
+    use glam::{Vec2, Vec3};
+
+    fn hit() -> SurfaceInteraction {
+        SurfaceInteraction::new(
+            Vec3::ZERO,
+            Vec3::ZERO,
+            Vec2::ZERO,
+            Vec3::Z,
+            Vec3::X,
+            Vec3::Y,
+            Vec3::ZERO,
+            Vec3::ZERO,
+            0.0,
+            false,
+        )
+    }
+
+    #[test]
+    fn matte_with_black_kd_has_no_components() {
+        let m = Material::Matte {
+            kd: Vec3::ZERO,
+            sigma: 0.0,
+        };
+        let bsdf = m.compute_bsdf(&hit(), TransportMode::Radiance);
+        assert_eq!(bsdf.num_components(BxdfType::ALL), 0);
+        assert!(!m.has_specular());
+        // Negative reflectance clamps to black too
+        let neg = Material::Matte {
+            kd: Vec3::splat(-1.0),
+            sigma: 10.0,
+        };
+        assert_eq!(
+            neg.compute_bsdf(&hit(), TransportMode::Radiance)
+                .num_components(BxdfType::ALL),
+            0
+        );
+    }
+
+    #[test]
+    fn matte_lambertian_or_oren_nayar_by_sigma() {
+        let kd = Vec3::new(0.5, -0.2, 0.25);
+        let lam = Material::Matte { kd, sigma: 0.0 }.compute_bsdf(&hit(), TransportMode::Radiance);
+        let lobes: Vec<_> = lam.bxdfs().copied().collect();
+        assert_eq!(
+            lobes,
+            vec![Bxdf::Lambertian {
+                r: Vec3::new(0.5, 0.0, 0.25)
+            }]
+        );
+        let on = Material::Matte { kd, sigma: 120.0 }.compute_bsdf(&hit(), TransportMode::Radiance);
+        let lobes: Vec<_> = on.bxdfs().copied().collect();
+        // sigma clamps to 90 degrees
+        assert_eq!(
+            lobes,
+            vec![Bxdf::oren_nayar(Vec3::new(0.5, 0.0, 0.25), 90.0)]
+        );
+        assert_eq!(on.eta, 1.0);
+    }
+
+    #[test]
+    fn mirror_is_specular_reflection_without_fresnel() {
+        let m = Material::Mirror {
+            kr: Vec3::splat(0.9),
+        };
+        assert!(m.has_specular());
+        let bsdf = m.compute_bsdf(&hit(), TransportMode::Radiance);
+        assert_eq!(
+            bsdf.bxdfs().copied().collect::<Vec<_>>(),
+            vec![Bxdf::SpecularReflection {
+                r: Vec3::splat(0.9),
+                fresnel: Fresnel::NoOp
+            }]
+        );
+        let black = Material::Mirror { kr: Vec3::ZERO };
+        assert!(!black.has_specular());
+        assert_eq!(
+            black
+                .compute_bsdf(&hit(), TransportMode::Radiance)
+                .num_components(BxdfType::ALL),
+            0
+        );
+    }
+
+    #[test]
+    fn glass_has_both_lobes() {
+        let m = Material::Glass {
+            kr: Vec3::ONE,
+            kt: Vec3::ONE,
+            eta: 1.5,
+        };
+        assert!(m.has_specular());
+        let bsdf = m.compute_bsdf(&hit(), TransportMode::Importance);
+        assert_eq!(bsdf.eta, 1.5);
+        assert_eq!(
+            bsdf.bxdfs().copied().collect::<Vec<_>>(),
+            vec![
+                Bxdf::SpecularReflection {
+                    r: Vec3::ONE,
+                    fresnel: Fresnel::Dielectric {
+                        eta_i: 1.0,
+                        eta_t: 1.5
+                    }
+                },
+                Bxdf::SpecularTransmission {
+                    t: Vec3::ONE,
+                    eta_a: 1.0,
+                    eta_b: 1.5,
+                    mode: TransportMode::Importance
+                }
+            ]
+        );
+        assert_eq!(
+            bsdf.num_components(BxdfType::REFLECTION | BxdfType::SPECULAR),
+            1
+        );
+        assert_eq!(
+            bsdf.num_components(BxdfType::TRANSMISSION | BxdfType::SPECULAR),
+            1
+        );
+        // Each lobe only when its colour is non-black
+        let only_t = Material::Glass {
+            kr: Vec3::ZERO,
+            kt: Vec3::ONE,
+            eta: 1.5,
+        }
+        .compute_bsdf(&hit(), TransportMode::Radiance);
+        assert_eq!(only_t.num_components(BxdfType::ALL), 1);
+        assert_eq!(
+            only_t.num_components(BxdfType::TRANSMISSION | BxdfType::SPECULAR),
+            1
+        );
+        let none = Material::Glass {
+            kr: Vec3::ZERO,
+            kt: Vec3::ZERO,
+            eta: 1.5,
+        };
+        assert!(!none.has_specular());
+        assert_eq!(
+            none.compute_bsdf(&hit(), TransportMode::Radiance)
+                .num_components(BxdfType::ALL),
+            0
+        );
+    }
+}
