@@ -188,7 +188,11 @@ impl SpotLight {
     }
 
     /// Fraction of the intensity emitted in world direction `w` (from the light outwards):
-    /// 1 inside the falloff cone, 0 outside the total width, pbrt-v3 HEAD's smoothstep between.
+    /// 1 inside the falloff cone, 0 outside the total width, and between them a smoothstep in
+    /// `cos(theta)` (pbrt-v4's `SmoothStep`, which this project takes as pbrt-v3 HEAD's). The
+    /// pbrt-v3 release the book describes used `delta^4` there instead, with
+    /// `delta = (cos - cos_total) / (cos_start - cos_total)`; [`Light::power`]'s formula is
+    /// exact for the smoothstep.
     #[must_use]
     pub fn falloff(&self, w: Vec3) -> f32 {
         let wl = self
