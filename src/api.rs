@@ -16,7 +16,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::{IVec2, Mat4, Vec2, Vec3};
-use pbrt_parser::{ActiveTransform, Diagnostic, Loc, ParamSet, ParserTarget, Severity, SpectrumValue};
+use pbrt_parser::{
+    ActiveTransform, Diagnostic, Loc, ParamSet, ParserTarget, Severity, SpectrumValue,
+};
 
 use crate::bvh::{Bvh, Primitive, NO_MATERIAL};
 use crate::camera::{Camera, CameraParams};
@@ -105,10 +107,20 @@ impl SceneBuilder {
     #[must_use]
     pub fn new(options: Options) -> SceneBuilder {
         let mut materials = Vec::new();
-        let default = make_material("matte", None, &ParamSet::default(), &Textures::default(), &mut Vec::new());
+        let default = make_material(
+            "matte",
+            None,
+            &ParamSet::default(),
+            &Textures::default(),
+            &mut Vec::new(),
+        );
         materials.push(default.expect("matte is always made"));
         let gs = GraphicsState {
-            material: MaterialInstance { name: "matte".into(), params: Arc::new(ParamSet::default()), index: 0 },
+            material: MaterialInstance {
+                name: "matte".into(),
+                params: Arc::new(ParamSet::default()),
+                index: 0,
+            },
             named_materials: Arc::default(),
             textures: Arc::default(),
             area_light: None,
@@ -147,7 +159,10 @@ impl SceneBuilder {
     /// Number of errors reported so far (a scene with errors is not rendered).
     #[must_use]
     pub fn error_count(&self) -> usize {
-        self.diagnostics.iter().filter(|d| d.severity == Severity::Error).count()
+        self.diagnostics
+            .iter()
+            .filter(|d| d.severity == Severity::Error)
+            .count()
     }
 
     fn report(&mut self, d: Diagnostic) {
@@ -184,7 +199,10 @@ impl SceneBuilder {
     fn concat(&mut self, t: Option<Transform>, what: &str, loc: &Loc) {
         match t {
             Some(t) if t.m.is_finite() && t.m_inv.is_finite() => self.apply(|c| *c * t),
-            _ => self.warn(loc, format!("{what} gives a singular or non-finite transform; ignoring it")),
+            _ => self.warn(
+                loc,
+                format!("{what} gives a singular or non-finite transform; ignoring it"),
+            ),
         }
     }
 
@@ -192,7 +210,10 @@ impl SceneBuilder {
     fn object_to_world(&mut self, loc: &Loc) -> Transform {
         if self.ctm[0] != self.ctm[1] && !self.animated_warned {
             self.animated_warned = true;
-            self.warn(loc, "animated transformations are not supported; using the start transform");
+            self.warn(
+                loc,
+                "animated transformations are not supported; using the start transform",
+            );
         }
         self.ctm[0]
     }
@@ -210,11 +231,17 @@ impl SceneBuilder {
             return Err(self.diagnostics);
         }
         // Filter
-        let (fname, fparams, floc) = self.filter.take().unwrap_or(("box".into(), ParamSet::default(), unknown.clone()));
+        let (fname, fparams, floc) =
+            self.filter
+                .take()
+                .unwrap_or(("box".into(), ParamSet::default(), unknown.clone()));
         let filter = match make_filter(&fname, &fparams) {
             Ok(Some(f)) => f,
             Ok(None) => {
-                self.warn(&floc, format!("pixel filter \"{fname}\" unknown; using \"box\""));
+                self.warn(
+                    &floc,
+                    format!("pixel filter \"{fname}\" unknown; using \"box\""),
+                );
                 Filter::boxed(Vec2::splat(crate::filters::defaults::BOX_RADIUS))
             }
             Err(msg) => {
@@ -224,9 +251,15 @@ impl SceneBuilder {
         };
         self.report_unused(&fparams);
         // Film
-        let (film_name, film_params, film_loc) = self.film.take().unwrap_or(("image".into(), ParamSet::default(), unknown.clone()));
+        let (film_name, film_params, film_loc) =
+            self.film
+                .take()
+                .unwrap_or(("image".into(), ParamSet::default(), unknown.clone()));
         if film_name != "image" {
-            self.warn(&film_loc, format!("film \"{film_name}\" unknown; using \"image\""));
+            self.warn(
+                &film_loc,
+                format!("film \"{film_name}\" unknown; using \"image\""),
+            );
         }
         let film = match self.make_film(&film_params, &film_loc, filter) {
             Ok(f) => f,
@@ -244,28 +277,46 @@ impl SceneBuilder {
             [Transform::IDENTITY; 2],
         ));
         let mut diags = Vec::new();
-        let cp = CameraParams::from_params(&cam_name, &cam_params, &cam_loc, &mut |d| diags.push(d));
+        let cp =
+            CameraParams::from_params(&cam_name, &cam_params, &cam_loc, &mut |d| diags.push(d));
         for d in diags {
             self.report(d);
         }
         let cp = match cp {
             Some(cp) => cp,
             None => {
-                self.warn(&cam_loc, format!("camera \"{cam_name}\" unknown; using \"perspective\""));
-                CameraParams::from_params("perspective", &cam_params, &cam_loc, &mut |_| {}).expect("perspective")
+                self.warn(
+                    &cam_loc,
+                    format!("camera \"{cam_name}\" unknown; using \"perspective\""),
+                );
+                CameraParams::from_params("perspective", &cam_params, &cam_loc, &mut |_| {})
+                    .expect("perspective")
             }
         };
         self.report_unused(&cam_params);
         let res = film.full_resolution();
-        let camera = Camera::new(&cp, cam_ctm[0].inverse(), Vec2::new(res.x as f32, res.y as f32));
+        let camera = Camera::new(
+            &cp,
+            cam_ctm[0].inverse(),
+            Vec2::new(res.x as f32, res.y as f32),
+        );
         // Sampler
-        let (sname, sparams, sloc) = self.sampler.take().unwrap_or(("halton".into(), ParamSet::default(), unknown.clone()));
+        let (sname, sparams, sloc) =
+            self.sampler
+                .take()
+                .unwrap_or(("halton".into(), ParamSet::default(), unknown.clone()));
         let sampler = self.make_sampler(&sname, &sparams, &sloc, film.sample_bounds());
         self.report_unused(&sparams);
         // Integrator
-        let (iname, iparams, iloc) = self.integrator.take().unwrap_or(("path".into(), ParamSet::default(), unknown.clone()));
+        let (iname, iparams, iloc) =
+            self.integrator
+                .take()
+                .unwrap_or(("path".into(), ParamSet::default(), unknown.clone()));
         if iname != "whitted" {
-            self.warn(&iloc, format!("integrator \"{iname}\" is not supported; rendering with \"whitted\""));
+            self.warn(
+                &iloc,
+                format!("integrator \"{iname}\" is not supported; rendering with \"whitted\""),
+            );
         }
         let whitted = self.make_whitted(&iparams, &iloc, film.sample_bounds());
         self.report_unused(&iparams);
@@ -273,8 +324,21 @@ impl SceneBuilder {
             return Err(self.diagnostics);
         }
         let bvh = Bvh::build(std::mem::take(&mut self.primitives), 4);
-        let scene = Scene::new(bvh, std::mem::take(&mut self.lights), std::mem::take(&mut self.materials));
-        Ok((RenderSetup { scene, camera, sampler, film, whitted }, self.diagnostics))
+        let scene = Scene::new(
+            bvh,
+            std::mem::take(&mut self.lights),
+            std::mem::take(&mut self.materials),
+        );
+        Ok((
+            RenderSetup {
+                scene,
+                camera,
+                sampler,
+                film,
+                whitted,
+            },
+            self.diagnostics,
+        ))
     }
 
     fn make_film(&mut self, params: &ParamSet, loc: &Loc, filter: Filter) -> Result<Film, String> {
@@ -293,53 +357,112 @@ impl SceneBuilder {
         let mut crop = [0.0, 1.0, 0.0, 1.0];
         match params.find_floats("cropwindow") {
             Some(cr) if cr.len() == 4 => {
-                crop = [cr[0].min(cr[1]), cr[0].max(cr[1]), cr[2].min(cr[3]), cr[2].max(cr[3])].map(|v| v.clamp(0.0, 1.0));
+                crop = [
+                    cr[0].min(cr[1]),
+                    cr[0].max(cr[1]),
+                    cr[2].min(cr[3]),
+                    cr[2].max(cr[3]),
+                ]
+                .map(|v| v.clamp(0.0, 1.0));
             }
-            Some(cr) => self.error(loc, format!("{} values supplied for \"cropwindow\". Expected 4.", cr.len())),
+            Some(cr) => self.error(
+                loc,
+                format!(
+                    "{} values supplied for \"cropwindow\". Expected 4.",
+                    cr.len()
+                ),
+            ),
             None => {
                 if let Some(cw) = self.options.crop_window {
-                    crop = [cw[0].min(cw[1]), cw[0].max(cw[1]), cw[2].min(cw[3]), cw[2].max(cw[3])].map(|v| v.clamp(0.0, 1.0));
+                    crop = [
+                        cw[0].min(cw[1]),
+                        cw[0].max(cw[1]),
+                        cw[2].min(cw[3]),
+                        cw[2].max(cw[3]),
+                    ]
+                    .map(|v| v.clamp(0.0, 1.0));
                 }
             }
         }
         let scale = params.find_one_float("scale", 1.0);
         let _diagonal = params.find_one_float("diagonal", 35.0);
         let max_lum = params.find_one_float("maxsampleluminance", f32::INFINITY);
-        Film::new(IVec2::new(xres, yres), crop, filter, filename, scale, max_lum)
+        Film::new(
+            IVec2::new(xres, yres),
+            crop,
+            filter,
+            filename,
+            scale,
+            max_lum,
+        )
     }
 
-    fn make_sampler(&mut self, name: &str, params: &ParamSet, loc: &Loc, bounds: Bounds2i) -> Sampler {
+    fn make_sampler(
+        &mut self,
+        name: &str,
+        params: &ParamSet,
+        loc: &Loc,
+        bounds: Bounds2i,
+    ) -> Sampler {
         use crate::samplers as d;
         let seed = self.options.seed;
         let spp_override = self.options.spp;
         let spp = |def: u32| -> u32 {
-            spp_override.unwrap_or_else(|| params.find_one_int("pixelsamples", def as i32).max(1) as u32)
+            spp_override
+                .unwrap_or_else(|| params.find_one_int("pixelsamples", def as i32).max(1) as u32)
         };
         let (sampler, warning) = match name {
             "halton" => {
-                let center = params.find_one_bool("samplepixelcenter", d::HALTON_DEFAULT_SAMPLE_PIXEL_CENTER);
-                Sampler::halton(spp(d::HALTON_DEFAULT_PIXEL_SAMPLES), bounds.min, bounds.max, center, seed)
+                let center = params
+                    .find_one_bool("samplepixelcenter", d::HALTON_DEFAULT_SAMPLE_PIXEL_CENTER);
+                Sampler::halton(
+                    spp(d::HALTON_DEFAULT_PIXEL_SAMPLES),
+                    bounds.min,
+                    bounds.max,
+                    center,
+                    seed,
+                )
             }
-            "sobol" => Sampler::sobol(spp(d::SOBOL_DEFAULT_PIXEL_SAMPLES), bounds.min, bounds.max, seed),
-            "random" => (Sampler::random(spp(d::RANDOM_DEFAULT_PIXEL_SAMPLES), seed), None),
+            "sobol" => Sampler::sobol(
+                spp(d::SOBOL_DEFAULT_PIXEL_SAMPLES),
+                bounds.min,
+                bounds.max,
+                seed,
+            ),
+            "random" => (
+                Sampler::random(spp(d::RANDOM_DEFAULT_PIXEL_SAMPLES), seed),
+                None,
+            ),
             "lowdiscrepancy" | "02sequence" => {
-                let dims = params.find_one_int("dimensions", d::ZERO_TWO_DEFAULT_DIMENSIONS as i32).max(1) as u32;
+                let dims = params
+                    .find_one_int("dimensions", d::ZERO_TWO_DEFAULT_DIMENSIONS as i32)
+                    .max(1) as u32;
                 Sampler::zero_two(spp(d::ZERO_TWO_DEFAULT_PIXEL_SAMPLES), dims, seed)
             }
             "maxmindist" => {
-                let dims = params.find_one_int("dimensions", d::MAX_MIN_DIST_DEFAULT_DIMENSIONS as i32).max(1) as u32;
+                let dims = params
+                    .find_one_int("dimensions", d::MAX_MIN_DIST_DEFAULT_DIMENSIONS as i32)
+                    .max(1) as u32;
                 Sampler::max_min_dist(spp(d::MAX_MIN_DIST_DEFAULT_PIXEL_SAMPLES), dims, seed)
             }
             "stratified" => {
                 let jitter = params.find_one_bool("jitter", d::STRATIFIED_DEFAULT_JITTER);
-                let mut xs = params.find_one_int("xsamples", d::STRATIFIED_DEFAULT_X_SAMPLES as i32).max(1) as u32;
-                let mut ys = params.find_one_int("ysamples", d::STRATIFIED_DEFAULT_Y_SAMPLES as i32).max(1) as u32;
-                let dims = params.find_one_int("dimensions", d::STRATIFIED_DEFAULT_DIMENSIONS as i32).max(1) as u32;
+                let mut xs = params
+                    .find_one_int("xsamples", d::STRATIFIED_DEFAULT_X_SAMPLES as i32)
+                    .max(1) as u32;
+                let mut ys = params
+                    .find_one_int("ysamples", d::STRATIFIED_DEFAULT_Y_SAMPLES as i32)
+                    .max(1) as u32;
+                let dims = params
+                    .find_one_int("dimensions", d::STRATIFIED_DEFAULT_DIMENSIONS as i32)
+                    .max(1) as u32;
                 let mut warning = None;
                 if let Some(n) = spp_override {
                     let side = (n as f32).sqrt().round().max(1.0) as u32;
                     if side * side != n {
-                        warning = Some(format!("--spp {n} is not a square; the stratified sampler takes {side}x{side}"));
+                        warning = Some(format!(
+                            "--spp {n} is not a square; the stratified sampler takes {side}x{side}"
+                        ));
                     }
                     xs = side;
                     ys = side;
@@ -348,7 +471,13 @@ impl SceneBuilder {
             }
             _ => {
                 self.warn(loc, format!("sampler \"{name}\" unknown; using \"halton\""));
-                Sampler::halton(spp(d::HALTON_DEFAULT_PIXEL_SAMPLES), bounds.min, bounds.max, false, seed)
+                Sampler::halton(
+                    spp(d::HALTON_DEFAULT_PIXEL_SAMPLES),
+                    bounds.min,
+                    bounds.max,
+                    false,
+                    seed,
+                )
             }
         };
         if let Some(w) = warning {
@@ -357,21 +486,37 @@ impl SceneBuilder {
         sampler
     }
 
-    fn make_whitted(&mut self, params: &ParamSet, loc: &Loc, sample_bounds: Bounds2i) -> WhittedSettings {
+    fn make_whitted(
+        &mut self,
+        params: &ParamSet,
+        loc: &Loc,
+        sample_bounds: Bounds2i,
+    ) -> WhittedSettings {
         let max_depth = params.find_one_int("maxdepth", 5);
         let mut pixel_bounds = sample_bounds;
         if let Some(pb) = params.find_ints("pixelbounds") {
             if pb.len() == 4 {
-                pixel_bounds = pixel_bounds
-                    .intersect(&Bounds2i { min: IVec2::new(pb[0], pb[2]), max: IVec2::new(pb[1], pb[3]) });
+                pixel_bounds = pixel_bounds.intersect(&Bounds2i {
+                    min: IVec2::new(pb[0], pb[2]),
+                    max: IVec2::new(pb[1], pb[3]),
+                });
                 if pixel_bounds.area() <= 0 {
                     self.error(loc, "Degenerate \"pixelbounds\" specified.");
                 }
             } else {
-                self.error(loc, format!("Expected four values for \"pixelbounds\" parameter. Got {}.", pb.len()));
+                self.error(
+                    loc,
+                    format!(
+                        "Expected four values for \"pixelbounds\" parameter. Got {}.",
+                        pb.len()
+                    ),
+                );
             }
         }
-        WhittedSettings { max_depth, pixel_bounds }
+        WhittedSettings {
+            max_depth,
+            pixel_bounds,
+        }
     }
 
     /// pbrt-v3 `MakeShapes`: the shapes a `Shape` directive makes, or an error to report.
@@ -385,10 +530,15 @@ impl SceneBuilder {
                 let z_max = params.find_one_float("zmax", radius);
                 let phi_max = params.find_one_float("phimax", 360.0);
                 if !(radius > 0.0 && radius.is_finite()) {
-                    self.warn(loc, format!("sphere radius {radius} is not positive; skipping the shape"));
+                    self.warn(
+                        loc,
+                        format!("sphere radius {radius} is not positive; skipping the shape"),
+                    );
                     return Vec::new();
                 }
-                vec![Shape::Sphere(Arc::new(Sphere::new(&o2w, reverse, radius, z_min, z_max, phi_max)))]
+                vec![Shape::Sphere(Arc::new(Sphere::new(
+                    &o2w, reverse, radius, z_min, z_max, phi_max,
+                )))]
             }
             "disk" => {
                 let height = params.find_one_float("height", 0.0);
@@ -396,24 +546,38 @@ impl SceneBuilder {
                 let inner = params.find_one_float("innerradius", 0.0);
                 let phi_max = params.find_one_float("phimax", 360.0);
                 if !(radius > 0.0 && radius.is_finite()) {
-                    self.warn(loc, format!("disk radius {radius} is not positive; skipping the shape"));
+                    self.warn(
+                        loc,
+                        format!("disk radius {radius} is not positive; skipping the shape"),
+                    );
                     return Vec::new();
                 }
-                vec![Shape::Disk(Arc::new(Disk::new(&o2w, reverse, height, radius, inner, phi_max)))]
+                vec![Shape::Disk(Arc::new(Disk::new(
+                    &o2w, reverse, height, radius, inner, phi_max,
+                )))]
             }
             "trianglemesh" => match self.triangle_mesh_from_params(params, loc) {
-                Some((indices, p, n, s, uv)) => self.mesh_shapes(&o2w, reverse, indices, p, n, s, uv),
+                Some((indices, p, n, s, uv)) => {
+                    self.mesh_shapes(&o2w, reverse, indices, p, n, s, uv)
+                }
                 None => Vec::new(),
             },
             "plymesh" | "objmesh" => {
                 let filename = params.find_one_string("filename", "");
                 if filename.is_empty() {
-                    self.error(loc, format!("\"string filename\" is required for \"{name}\""));
+                    self.error(
+                        loc,
+                        format!("\"string filename\" is required for \"{name}\""),
+                    );
                     return Vec::new();
                 }
                 // Windows-style separators in real scene files
                 let path = loc.dir().join(filename.replace('\\', "/"));
-                let result = if name == "plymesh" { mesh_io::read_ply(&path) } else { mesh_io::read_obj(&path) };
+                let result = if name == "plymesh" {
+                    mesh_io::read_ply(&path)
+                } else {
+                    mesh_io::read_obj(&path)
+                };
                 if params.find_texture("displacement").is_some() {
                     self.warn(loc, "plymesh displacement is not supported; ignoring it");
                 }
@@ -422,7 +586,15 @@ impl SceneBuilder {
                         for w in &mesh.warnings {
                             self.warn(loc, format!("{}: {w}", path.display()));
                         }
-                        self.mesh_shapes(&o2w, reverse, mesh.indices, mesh.positions, mesh.normals, None, mesh.uvs)
+                        self.mesh_shapes(
+                            &o2w,
+                            reverse,
+                            mesh.indices,
+                            mesh.positions,
+                            mesh.normals,
+                            None,
+                            mesh.uvs,
+                        )
                     }
                     Err(e) => {
                         self.error(loc, e.to_string());
@@ -430,8 +602,12 @@ impl SceneBuilder {
                     }
                 }
             }
-            "cylinder" | "cone" | "paraboloid" | "hyperboloid" | "curve" | "loopsubdiv" | "nurbs" | "heightfield" => {
-                self.warn(loc, format!("shape \"{name}\" is not supported by pbrt-rs; skipping it"));
+            "cylinder" | "cone" | "paraboloid" | "hyperboloid" | "curve" | "loopsubdiv"
+            | "nurbs" | "heightfield" => {
+                self.warn(
+                    loc,
+                    format!("shape \"{name}\" is not supported by pbrt-rs; skipping it"),
+                );
                 Vec::new()
             }
             _ => {
@@ -446,11 +622,20 @@ impl SceneBuilder {
         &mut self,
         params: &ParamSet,
         loc: &Loc,
-    ) -> Option<(Vec<u32>, Vec<Vec3>, Option<Vec<Vec3>>, Option<Vec<Vec3>>, Option<Vec<Vec2>>)> {
+    ) -> Option<(
+        Vec<u32>,
+        Vec<Vec3>,
+        Option<Vec<Vec3>>,
+        Option<Vec<Vec3>>,
+        Option<Vec<Vec2>>,
+    )> {
         let p = match params.find_point3s("P") {
             Some(p) => to_vec3s(p),
             None => {
-                self.error(loc, "Vertex positions \"P\" must be provided with triangle mesh.");
+                self.error(
+                    loc,
+                    "Vertex positions \"P\" must be provided with triangle mesh.",
+                );
                 return None;
             }
         };
@@ -466,7 +651,10 @@ impl SceneBuilder {
             }
             None if p.len() == 3 => vec![0, 1, 2],
             None => {
-                self.error(loc, "Vertex indices \"indices\" must be provided with triangle mesh.");
+                self.error(
+                    loc,
+                    "Vertex indices \"indices\" must be provided with triangle mesh.",
+                );
                 return None;
             }
         };
@@ -526,7 +714,14 @@ impl SceneBuilder {
             self.warn(&loc, format!("mesh vertex {i} is not finite"));
         }
         let mesh = Arc::new(TriangleMesh::new(o2w, reverse, indices, p, n, s, uv));
-        (0..mesh.triangle_count() as u32).map(|index| Shape::Triangle(Triangle { mesh: mesh.clone(), index })).collect()
+        (0..mesh.triangle_count() as u32)
+            .map(|index| {
+                Shape::Triangle(Triangle {
+                    mesh: mesh.clone(),
+                    index,
+                })
+            })
+            .collect()
     }
 
     /// The material for a shape: the current one, or a copy with the shape's own parameters
@@ -538,7 +733,13 @@ impl SceneBuilder {
             return current.index;
         }
         let mut diags = Vec::new();
-        let m = make_material(&current.name, Some(shape_params), &current.params, &self.gs.textures, &mut diags);
+        let m = make_material(
+            &current.name,
+            Some(shape_params),
+            &current.params,
+            &self.gs.textures,
+            &mut diags,
+        );
         for d in diags {
             self.report(d);
         }
@@ -584,13 +785,26 @@ impl SceneBuilder {
 fn shape_may_override_material(params: &ParamSet) -> bool {
     use pbrt_parser::ParamType as T;
     params.iter().any(|p| {
-        matches!(p.value.param_type(), T::Texture | T::Rgb | T::Xyz | T::Blackbody | T::Spectrum)
-            || (p.value.param_type() == T::Float && !SHAPE_FLOAT_PARAMS.contains(&p.name.as_str()))
+        matches!(
+            p.value.param_type(),
+            T::Texture | T::Rgb | T::Xyz | T::Blackbody | T::Spectrum
+        ) || (p.value.param_type() == T::Float && !SHAPE_FLOAT_PARAMS.contains(&p.name.as_str()))
     })
 }
 
-const SHAPE_FLOAT_PARAMS: &[&str] =
-    &["radius", "zmin", "zmax", "phimax", "height", "innerradius", "alpha", "shadowalpha", "uv", "st", "edgelength"];
+const SHAPE_FLOAT_PARAMS: &[&str] = &[
+    "radius",
+    "zmin",
+    "zmax",
+    "phimax",
+    "height",
+    "innerradius",
+    "alpha",
+    "shadowalpha",
+    "uv",
+    "st",
+    "edgelength",
+];
 
 /// Converts a parsed spectrum to RGB, as pbrt-v3's `RGBSpectrum` would hold it.
 #[must_use]
@@ -598,7 +812,9 @@ pub fn spectrum_to_rgb(v: &SpectrumValue) -> Spectrum {
     match v {
         SpectrumValue::Rgb(c) => Vec3::from_array(*c),
         SpectrumValue::Xyz(c) => spectrum::xyz_to_rgb(*c),
-        SpectrumValue::Blackbody { temperature, scale } => spectrum::blackbody_rgb(*temperature) * *scale,
+        SpectrumValue::Blackbody { temperature, scale } => {
+            spectrum::blackbody_rgb(*temperature) * *scale
+        }
         SpectrumValue::Samples(s) => spectrum::sampled_to_rgb(s),
     }
 }
@@ -614,7 +830,10 @@ struct MaterialParams<'a> {
 
 impl MaterialParams<'_> {
     fn texture_name(&self, name: &str) -> Option<(String, Loc)> {
-        let find = |ps: &ParamSet| ps.find_texture(name).map(|t| (t, ps.loc_of(name).cloned().unwrap_or_else(Loc::unknown)));
+        let find = |ps: &ParamSet| {
+            ps.find_texture(name)
+                .map(|t| (t, ps.loc_of(name).cloned().unwrap_or_else(Loc::unknown)))
+        };
         self.geom.and_then(find).or_else(|| find(self.mat))
     }
 
@@ -625,12 +844,19 @@ impl MaterialParams<'_> {
                 Some(None) => return default,
                 None => self.diags.push(Diagnostic::error(
                     &loc,
-                    format!("Couldn't find spectrum texture named \"{tex}\" for parameter \"{name}\""),
+                    format!(
+                        "Couldn't find spectrum texture named \"{tex}\" for parameter \"{name}\""
+                    ),
                 )),
             }
         }
-        let v = self.mat.find_one_spectrum(name).map_or(default, |s| spectrum_to_rgb(&s));
-        self.geom.and_then(|g| g.find_one_spectrum(name)).map_or(v, |s| spectrum_to_rgb(&s))
+        let v = self
+            .mat
+            .find_one_spectrum(name)
+            .map_or(default, |s| spectrum_to_rgb(&s));
+        self.geom
+            .and_then(|g| g.find_one_spectrum(name))
+            .map_or(v, |s| spectrum_to_rgb(&s))
     }
 
     fn float(&mut self, name: &str, default: f32) -> f32 {
@@ -657,15 +883,27 @@ fn make_material(
     textures: &Textures,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Material> {
-    let mut mp = MaterialParams { geom, mat, textures, diags };
+    let mut mp = MaterialParams {
+        geom,
+        mat,
+        textures,
+        diags,
+    };
     let material = match name {
         "" | "none" | "interface" => return None,
-        "matte" => Material::Matte { kd: mp.spectrum("Kd", Vec3::splat(0.5)), sigma: mp.float("sigma", 0.0) },
-        "mirror" => Material::Mirror { kr: mp.spectrum("Kr", Vec3::splat(0.9)) },
+        "matte" => Material::Matte {
+            kd: mp.spectrum("Kd", Vec3::splat(0.5)),
+            sigma: mp.float("sigma", 0.0),
+        },
+        "mirror" => Material::Mirror {
+            kr: mp.spectrum("Kr", Vec3::splat(0.9)),
+        },
         "glass" => {
             let kr = mp.spectrum("Kr", Vec3::ONE);
             let kt = mp.spectrum("Kt", Vec3::ONE);
-            let eta = if mat.find_floats("eta").is_some() || geom.is_some_and(|g| g.find_floats("eta").is_some()) {
+            let eta = if mat.find_floats("eta").is_some()
+                || geom.is_some_and(|g| g.find_floats("eta").is_some())
+            {
                 mp.float("eta", 1.5)
             } else {
                 mp.float("index", 1.5)
@@ -673,16 +911,27 @@ fn make_material(
             let urough = mp.float("uroughness", 0.0);
             let vrough = mp.float("vroughness", 0.0);
             if urough != 0.0 || vrough != 0.0 {
-                let loc = mat.loc_of("uroughness").or_else(|| mat.loc_of("vroughness")).cloned().unwrap_or_else(Loc::unknown);
-                mp.diags.push(Diagnostic::warning(&loc, "rough glass is not supported; rendering it as smooth glass"));
+                let loc = mat
+                    .loc_of("uroughness")
+                    .or_else(|| mat.loc_of("vroughness"))
+                    .cloned()
+                    .unwrap_or_else(Loc::unknown);
+                mp.diags.push(Diagnostic::warning(
+                    &loc,
+                    "rough glass is not supported; rendering it as smooth glass",
+                ));
             }
             let _ = mp.float("roughness", 0.0);
             let _ = mat.find_one_bool("remaproughness", true);
             Material::Glass { kr, kt, eta }
         }
-        "plastic" | "metal" | "uber" | "substrate" | "translucent" | "disney" | "hair" | "fourier" | "kdsubsurface"
-        | "subsurface" | "mix" => {
-            let loc = mat.iter().next().map(|p| p.loc.clone()).unwrap_or_else(Loc::unknown);
+        "plastic" | "metal" | "uber" | "substrate" | "translucent" | "disney" | "hair"
+        | "fourier" | "kdsubsurface" | "subsurface" | "mix" => {
+            let loc = mat
+                .iter()
+                .next()
+                .map(|p| p.loc.clone())
+                .unwrap_or_else(Loc::unknown);
             mp.diags.push(Diagnostic::warning(
                 &loc,
                 format!("material \"{name}\" is not supported by pbrt-rs; using \"matte\" with its \"Kd\""),
@@ -690,12 +939,25 @@ fn make_material(
             for p in mat.iter() {
                 p.mark_used();
             }
-            Material::Matte { kd: mp.spectrum("Kd", Vec3::splat(0.5)), sigma: 0.0 }
+            Material::Matte {
+                kd: mp.spectrum("Kd", Vec3::splat(0.5)),
+                sigma: 0.0,
+            }
         }
         _ => {
-            let loc = mat.iter().next().map(|p| p.loc.clone()).unwrap_or_else(Loc::unknown);
-            mp.diags.push(Diagnostic::warning(&loc, format!("Material \"{name}\" unknown. Using \"matte\".")));
-            Material::Matte { kd: mp.spectrum("Kd", Vec3::splat(0.5)), sigma: mp.float("sigma", 0.0) }
+            let loc = mat
+                .iter()
+                .next()
+                .map(|p| p.loc.clone())
+                .unwrap_or_else(Loc::unknown);
+            mp.diags.push(Diagnostic::warning(
+                &loc,
+                format!("Material \"{name}\" unknown. Using \"matte\"."),
+            ));
+            Material::Matte {
+                kd: mp.spectrum("Kd", Vec3::splat(0.5)),
+                sigma: mp.float("sigma", 0.0),
+            }
         }
     };
     let _ = mat.find_texture("bumpmap");
@@ -706,25 +968,39 @@ fn make_material(
 /// pbrt-v3's filter creation: `Ok(None)` for an unknown name, `Err` for unusable widths.
 fn make_filter(name: &str, params: &ParamSet) -> Result<Option<Filter>, String> {
     use crate::filters::defaults as d;
-    let radius = |def: f32| Vec2::new(params.find_one_float("xwidth", def), params.find_one_float("ywidth", def));
+    let radius = |def: f32| {
+        Vec2::new(
+            params.find_one_float("xwidth", def),
+            params.find_one_float("ywidth", def),
+        )
+    };
     let filter = match name {
         "box" => Filter::boxed(radius(d::BOX_RADIUS)),
-        "gaussian" => Filter::gaussian(radius(d::GAUSSIAN_RADIUS), params.find_one_float("alpha", d::GAUSSIAN_ALPHA)),
+        "gaussian" => Filter::gaussian(
+            radius(d::GAUSSIAN_RADIUS),
+            params.find_one_float("alpha", d::GAUSSIAN_ALPHA),
+        ),
         "triangle" => Filter::triangle(radius(d::TRIANGLE_RADIUS)),
         "mitchell" => Filter::mitchell(
             radius(d::MITCHELL_RADIUS),
             params.find_one_float("B", d::MITCHELL_B),
             params.find_one_float("C", d::MITCHELL_C),
         ),
-        "sinc" => Filter::sinc(radius(d::SINC_RADIUS), params.find_one_float("tau", d::SINC_TAU)),
+        "sinc" => Filter::sinc(
+            radius(d::SINC_RADIUS),
+            params.find_one_float("tau", d::SINC_TAU),
+        ),
         _ => return Ok(None),
     };
-    crate::filters::validate_radius(filter.radius()).map_err(|e| format!("PixelFilter \"{name}\": {e}"))?;
+    crate::filters::validate_radius(filter.radius())
+        .map_err(|e| format!("PixelFilter \"{name}\": {e}"))?;
     Ok(Some(filter))
 }
 
 fn to_vec3s(v: &[f32]) -> Vec<Vec3> {
-    v.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()
+    v.chunks_exact(3)
+        .map(|c| Vec3::new(c[0], c[1], c[2]))
+        .collect()
 }
 
 fn to_vec2s(v: &[f32]) -> Vec<Vec2> {
@@ -732,7 +1008,11 @@ fn to_vec2s(v: &[f32]) -> Vec<Vec2> {
 }
 
 /// Applies an instance transform to a shape defined inside `ObjectBegin`/`ObjectEnd`.
-fn transform_shape(shape: &Shape, t: &Transform, meshes: &mut HashMap<*const TriangleMesh, Arc<TriangleMesh>>) -> Shape {
+fn transform_shape(
+    shape: &Shape,
+    t: &Transform,
+    meshes: &mut HashMap<*const TriangleMesh, Arc<TriangleMesh>>,
+) -> Shape {
     match shape {
         Shape::Triangle(tri) => {
             let mesh = meshes
@@ -742,15 +1022,23 @@ fn transform_shape(shape: &Shape, t: &Transform, meshes: &mut HashMap<*const Tri
                     Arc::new(TriangleMesh {
                         indices: m.indices.clone(),
                         p: m.p.iter().map(|&p| t.point(p)).collect(),
-                        n: m.n.as_ref().map(|n| n.iter().map(|&n| t.normal(n)).collect()),
-                        s: m.s.as_ref().map(|s| s.iter().map(|&s| t.vector(s)).collect()),
+                        n: m.n
+                            .as_ref()
+                            .map(|n| n.iter().map(|&n| t.normal(n)).collect()),
+                        s: m.s
+                            .as_ref()
+                            .map(|s| s.iter().map(|&s| t.vector(s)).collect()),
                         uv: m.uv.clone(),
                         reverse_orientation: m.reverse_orientation,
-                        transform_swaps_handedness: m.transform_swaps_handedness ^ t.swaps_handedness(),
+                        transform_swaps_handedness: m.transform_swaps_handedness
+                            ^ t.swaps_handedness(),
                     })
                 })
                 .clone();
-            Shape::Triangle(Triangle { mesh, index: tri.index })
+            Shape::Triangle(Triangle {
+                mesh,
+                index: tri.index,
+            })
         }
         Shape::Sphere(s) => {
             let o2w = *t * s.object_to_world;
@@ -806,7 +1094,11 @@ impl ParserTarget for SceneBuilder {
 
     fn concat_transform(&mut self, m: [f32; 16], loc: &Loc) {
         // pbrt's 16 numbers are the matrix's columns (it transposes them on reading).
-        self.concat(Transform::try_from_matrix(Mat4::from_cols_array(&m)), "ConcatTransform", loc);
+        self.concat(
+            Transform::try_from_matrix(Mat4::from_cols_array(&m)),
+            "ConcatTransform",
+            loc,
+        );
     }
 
     fn transform(&mut self, m: [f32; 16], loc: &Loc) {
@@ -817,13 +1109,17 @@ impl ParserTarget for SceneBuilder {
     }
 
     fn coordinate_system(&mut self, name: &str, _loc: &Loc) {
-        self.named_coordinate_systems.insert(name.to_string(), self.ctm);
+        self.named_coordinate_systems
+            .insert(name.to_string(), self.ctm);
     }
 
     fn coord_sys_transform(&mut self, name: &str, loc: &Loc) {
         match self.named_coordinate_systems.get(name) {
             Some(t) => self.ctm = *t,
-            None => self.warn(loc, format!("Couldn't find named coordinate system \"{name}\"")),
+            None => self.warn(
+                loc,
+                format!("Couldn't find named coordinate system \"{name}\""),
+            ),
         }
     }
 
@@ -843,7 +1139,8 @@ impl ParserTarget for SceneBuilder {
 
     fn camera(&mut self, name: &str, params: ParamSet, loc: &Loc) {
         let world_from_camera = [self.ctm[0].inverse(), self.ctm[1].inverse()];
-        self.named_coordinate_systems.insert("camera".into(), world_from_camera);
+        self.named_coordinate_systems
+            .insert("camera".into(), world_from_camera);
         self.camera = Some((name.to_string(), params, loc.clone(), self.ctm));
     }
 
@@ -865,7 +1162,10 @@ impl ParserTarget for SceneBuilder {
 
     fn accelerator(&mut self, name: &str, params: ParamSet, loc: &Loc) {
         if name != "bvh" {
-            self.warn(loc, format!("accelerator \"{name}\" is not supported; using \"bvh\""));
+            self.warn(
+                loc,
+                format!("accelerator \"{name}\" is not supported; using \"bvh\""),
+            );
         }
         let _ = params.find_one_int("maxnodeprims", 4);
         let _ = params.find_one_string("splitmethod", "sah");
@@ -875,7 +1175,10 @@ impl ParserTarget for SceneBuilder {
     }
 
     fn make_named_medium(&mut self, name: &str, _params: ParamSet, loc: &Loc) {
-        self.warn(loc, format!("participating media are not supported; ignoring medium \"{name}\""));
+        self.warn(
+            loc,
+            format!("participating media are not supported; ignoring medium \"{name}\""),
+        );
     }
 
     fn medium_interface(&mut self, _inside: &str, _outside: &str, _loc: &Loc) {}
@@ -883,7 +1186,8 @@ impl ParserTarget for SceneBuilder {
     fn world_begin(&mut self, _loc: &Loc) {
         self.ctm = [Transform::IDENTITY; 2];
         self.active = [true, true];
-        self.named_coordinate_systems.insert("world".into(), self.ctm);
+        self.named_coordinate_systems
+            .insert("world".into(), self.ctm);
     }
 
     fn world_end(&mut self, loc: &Loc) {
@@ -898,7 +1202,8 @@ impl ParserTarget for SceneBuilder {
     }
 
     fn attribute_begin(&mut self, loc: &Loc) {
-        self.stack.push((self.gs.clone(), self.ctm, self.active, loc.clone()));
+        self.stack
+            .push((self.gs.clone(), self.ctm, self.active, loc.clone()));
     }
 
     fn attribute_end(&mut self, _loc: &Loc) {
@@ -935,38 +1240,58 @@ impl ParserTarget for SceneBuilder {
         for shape in shapes {
             let mut area_light = None;
             if let Some((aname, aparams, aloc)) = &area {
-                if let Some(light) = self.make_area_light(aname, aparams, aloc, &shape, lights.is_empty()) {
+                if let Some(light) =
+                    self.make_area_light(aname, aparams, aloc, &shape, lights.is_empty())
+                {
                     area_light = Some((self.lights.len() + lights.len()) as u32);
                     lights.push(light);
                 }
             }
-            prims.push(Primitive { shape, material, area_light });
+            prims.push(Primitive {
+                shape,
+                material,
+                area_light,
+            });
         }
         self.add_primitives(prims, lights, loc);
     }
 
     fn material(&mut self, name: &str, params: ParamSet, _loc: &Loc) {
         let index = self.new_material(name, &params);
-        self.gs.material = MaterialInstance { name: name.to_string(), params: Arc::new(params), index };
+        self.gs.material = MaterialInstance {
+            name: name.to_string(),
+            params: Arc::new(params),
+            index,
+        };
     }
 
     fn make_named_material(&mut self, name: &str, params: ParamSet, loc: &Loc) {
         let ty = params.find_one_string("type", "");
         if ty.is_empty() {
-            self.error(loc, "No parameter string \"type\" found in MakeNamedMaterial");
+            self.error(
+                loc,
+                "No parameter string \"type\" found in MakeNamedMaterial",
+            );
         }
         let index = self.new_material(&ty, &params);
         if self.gs.named_materials.contains_key(name) {
             self.warn(loc, format!("Named material \"{name}\" redefined."));
         }
-        let inst = MaterialInstance { name: ty, params: Arc::new(params), index };
+        let inst = MaterialInstance {
+            name: ty,
+            params: Arc::new(params),
+            index,
+        };
         Arc::make_mut(&mut self.gs.named_materials).insert(name.to_string(), inst);
     }
 
     fn named_material(&mut self, name: &str, loc: &Loc) {
         match self.gs.named_materials.get(name) {
             Some(m) => self.gs.material = m.clone(),
-            None => self.warn(loc, format!("named material \"{name}\" not defined; keeping the current material")),
+            None => self.warn(
+                loc,
+                format!("named material \"{name}\" not defined; keeping the current material"),
+            ),
         }
     }
 
@@ -990,7 +1315,11 @@ impl ParserTarget for SceneBuilder {
                 }
             }
             "color" | "spectrum" => {
-                let v = supported.then(|| params.find_one_spectrum("value").map_or(Vec3::ONE, |s| spectrum_to_rgb(&s)));
+                let v = supported.then(|| {
+                    params
+                        .find_one_spectrum("value")
+                        .map_or(Vec3::ONE, |s| spectrum_to_rgb(&s))
+                });
                 if textures.spectrum.insert(name.to_string(), v).is_some() {
                     self.warn(loc, format!("Texture \"{name}\" being redefined"));
                 }
@@ -1002,13 +1331,20 @@ impl ParserTarget for SceneBuilder {
 
     fn light_source(&mut self, name: &str, params: ParamSet, loc: &Loc) {
         let light_to_world = self.object_to_world(loc);
-        let spectrum = |n: &str, def: Spectrum| params.find_one_spectrum(n).map_or(def, |s| spectrum_to_rgb(&s));
+        let spectrum = |n: &str, def: Spectrum| {
+            params
+                .find_one_spectrum(n)
+                .map_or(def, |s| spectrum_to_rgb(&s))
+        };
         let scale = spectrum("scale", Vec3::ONE);
         let light = match name {
             "point" => {
                 let i = spectrum("I", Vec3::ONE);
                 let from = arr3(params.find_one_point3("from", [0.0; 3]));
-                Some(Light::Point(PointLight::new(&(Transform::translate(from) * light_to_world), i * scale)))
+                Some(Light::Point(PointLight::new(
+                    &(Transform::translate(from) * light_to_world),
+                    i * scale,
+                )))
             }
             "spot" => {
                 let i = spectrum("I", Vec3::ONE);
@@ -1017,10 +1353,20 @@ impl ParserTarget for SceneBuilder {
                 let from = arr3(params.find_one_point3("from", [0.0; 3]));
                 let to = arr3(params.find_one_point3("to", [0.0, 0.0, 1.0]));
                 if (to - from).length_squared() == 0.0 {
-                    self.warn(loc, "spot light \"from\" and \"to\" are the same point; skipping the light");
+                    self.warn(
+                        loc,
+                        "spot light \"from\" and \"to\" are the same point; skipping the light",
+                    );
                     None
                 } else {
-                    Some(Light::Spot(SpotLight::new(&light_to_world, i * scale, from, to, cone, delta)))
+                    Some(Light::Spot(SpotLight::new(
+                        &light_to_world,
+                        i * scale,
+                        from,
+                        to,
+                        cone,
+                        delta,
+                    )))
                 }
             }
             "distant" => {
@@ -1028,14 +1374,24 @@ impl ParserTarget for SceneBuilder {
                 let from = arr3(params.find_one_point3("from", [0.0; 3]));
                 let to = arr3(params.find_one_point3("to", [0.0, 0.0, 1.0]));
                 if (from - to).length_squared() == 0.0 {
-                    self.warn(loc, "distant light \"from\" and \"to\" are the same point; skipping the light");
+                    self.warn(
+                        loc,
+                        "distant light \"from\" and \"to\" are the same point; skipping the light",
+                    );
                     None
                 } else {
-                    Some(Light::Distant(DistantLight::new(&light_to_world, l * scale, from - to)))
+                    Some(Light::Distant(DistantLight::new(
+                        &light_to_world,
+                        l * scale,
+                        from - to,
+                    )))
                 }
             }
             "goniometric" | "projection" | "infinite" | "exinfinite" => {
-                self.warn(loc, format!("light \"{name}\" is not supported by pbrt-rs; skipping it"));
+                self.warn(
+                    loc,
+                    format!("light \"{name}\" is not supported by pbrt-rs; skipping it"),
+                );
                 for p in params.iter() {
                     p.mark_used();
                 }
@@ -1052,7 +1408,10 @@ impl ParserTarget for SceneBuilder {
                 self.warn(loc, "light has zero power");
             }
             if self.current_instance.is_some() {
-                self.warn(loc, "LightSource inside an object definition is added to the world");
+                self.warn(
+                    loc,
+                    "LightSource inside an object definition is added to the world",
+                );
             }
             self.lights.push(light);
         }
@@ -1082,7 +1441,10 @@ impl ParserTarget for SceneBuilder {
 
     fn object_instance(&mut self, name: &str, loc: &Loc) {
         if self.current_instance.is_some() {
-            self.error(loc, "ObjectInstance can't be called inside instance definition");
+            self.error(
+                loc,
+                "ObjectInstance can't be called inside instance definition",
+            );
             return;
         }
         let t = self.object_to_world(loc);
@@ -1094,7 +1456,11 @@ impl ParserTarget for SceneBuilder {
         let mut meshes = HashMap::new();
         let copies: Vec<Primitive> = prims
             .iter()
-            .map(|p| Primitive { shape: transform_shape(&p.shape, &t, &mut meshes), material: p.material, area_light: None })
+            .map(|p| Primitive {
+                shape: transform_shape(&p.shape, &t, &mut meshes),
+                material: p.material,
+                area_light: None,
+            })
             .collect();
         self.primitives.extend(copies);
     }
@@ -1106,14 +1472,25 @@ impl ParserTarget for SceneBuilder {
 
 impl SceneBuilder {
     /// pbrt-v3 `MakeAreaLight` for one shape; reports unused parameters once per directive.
-    fn make_area_light(&mut self, name: &str, params: &ParamSet, loc: &Loc, shape: &Shape, first: bool) -> Option<Light> {
+    fn make_area_light(
+        &mut self,
+        name: &str,
+        params: &ParamSet,
+        loc: &Loc,
+        shape: &Shape,
+        first: bool,
+    ) -> Option<Light> {
         if name != "diffuse" && name != "area" {
             if first {
                 self.warn(loc, format!("Area light \"{name}\" unknown."));
             }
             return None;
         }
-        let spectrum = |n: &str| params.find_one_spectrum(n).map_or(Vec3::ONE, |s| spectrum_to_rgb(&s));
+        let spectrum = |n: &str| {
+            params
+                .find_one_spectrum(n)
+                .map_or(Vec3::ONE, |s| spectrum_to_rgb(&s))
+        };
         let l = spectrum("L") * spectrum("scale");
         let _ = params.find_one_int("samples", params.find_one_int("nsamples", 1));
         let two_sided = params.find_one_bool("twosided", false);
@@ -1135,7 +1512,10 @@ impl SceneBuilder {
 ///
 /// # Errors
 /// The diagnostics, including at least one error, when the scene cannot be rendered.
-pub fn load_scene(path: &std::path::Path, options: Options) -> Result<(RenderSetup, Vec<Diagnostic>), Vec<Diagnostic>> {
+pub fn load_scene(
+    path: &std::path::Path,
+    options: Options,
+) -> Result<(RenderSetup, Vec<Diagnostic>), Vec<Diagnostic>> {
     let mut builder = SceneBuilder::new(options);
     if let Err(e) = pbrt_parser::parse_file(path, &mut builder) {
         builder.report(e);
@@ -1148,7 +1528,11 @@ pub fn load_scene(path: &std::path::Path, options: Options) -> Result<(RenderSet
 ///
 /// # Errors
 /// As [`load_scene`].
-pub fn load_scene_str(text: &str, name: &str, options: Options) -> Result<(RenderSetup, Vec<Diagnostic>), Vec<Diagnostic>> {
+pub fn load_scene_str(
+    text: &str,
+    name: &str,
+    options: Options,
+) -> Result<(RenderSetup, Vec<Diagnostic>), Vec<Diagnostic>> {
     let mut builder = SceneBuilder::new(options);
     if let Err(e) = pbrt_parser::parse_str(text, name, &mut builder) {
         builder.report(e);

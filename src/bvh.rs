@@ -119,7 +119,11 @@ impl Bvh {
         let mut slots: Vec<Option<Primitive>> = primitives.into_iter().map(Some).collect();
         let ordered: Vec<Primitive> = info
             .iter()
-            .map(|pi| slots[pi.index as usize].take().expect("each primitive once"))
+            .map(|pi| {
+                slots[pi.index as usize]
+                    .take()
+                    .expect("each primitive once")
+            })
             .collect();
         drop(info);
         // Compute the depth-first representation of the tree
@@ -279,7 +283,12 @@ fn bucket_of(centroid_bounds: &Bounds3, c: Vec3, dim: usize) -> usize {
 
 /// pbrt-v3's `recursiveBuild` over `info` (which starts at position `first` of the whole
 /// array): partitions `info` in place and returns the subtree.
-fn recursive_build(info: &mut [PrimInfo], first: usize, depth: usize, max_prims: usize) -> BuildNode {
+fn recursive_build(
+    info: &mut [PrimInfo],
+    first: usize,
+    depth: usize,
+    max_prims: usize,
+) -> BuildNode {
     let n = info.len();
     // Compute bounds of all primitives in BVH node
     let bounds = info
@@ -327,7 +336,10 @@ fn recursive_build(info: &mut [PrimInfo], first: usize, depth: usize, max_prims:
         let mut above = (0usize, Bounds3::EMPTY);
         let inv_area = 1.0 / bounds.surface_area();
         for i in (0..N_BUCKETS - 1).rev() {
-            above = (above.0 + counts[i + 1], above.1.union(&bucket_bounds[i + 1]));
+            above = (
+                above.0 + counts[i + 1],
+                above.1.union(&bucket_bounds[i + 1]),
+            );
             let (c0, b0) = prefix[i];
             cost[i] = 1.0
                 + (c0 as f32 * b0.surface_area() + above.0 as f32 * above.1.surface_area())

@@ -6,8 +6,8 @@ use glam::{Vec2, Vec3};
 use pbrt_parser::{Diagnostic, Loc, ParamSet};
 
 use crate::geometry::{Ray, Transform};
-use crate::sampling::concentric_sample_disk;
 use crate::samplers::CameraSample;
+use crate::sampling::concentric_sample_disk;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Projection {
@@ -42,7 +42,12 @@ pub struct CameraParams {
 
 impl CameraParams {
     /// Reads the parameters of `Camera "name"`; unknown names are an error the caller reports.
-    pub fn from_params(name: &str, params: &ParamSet, loc: &Loc, warn: &mut dyn FnMut(Diagnostic)) -> Option<CameraParams> {
+    pub fn from_params(
+        name: &str,
+        params: &ParamSet,
+        loc: &Loc,
+        warn: &mut dyn FnMut(Diagnostic),
+    ) -> Option<CameraParams> {
         let projection = match name {
             "perspective" => Projection::Perspective,
             "orthographic" => Projection::Orthographic,
@@ -51,7 +56,10 @@ impl CameraParams {
         let shutter_open = params.find_one_float("shutteropen", 0.0);
         let shutter_close = params.find_one_float("shutterclose", 1.0);
         let (shutter_open, shutter_close) = if shutter_close < shutter_open {
-            warn(Diagnostic::warning(loc, "shutter close time is before shutter open; swapping them"));
+            warn(Diagnostic::warning(
+                loc,
+                "shutter close time is before shutter open; swapping them",
+            ));
             (shutter_close, shutter_open)
         } else {
             (shutter_open, shutter_close)
@@ -61,7 +69,10 @@ impl CameraParams {
             if sw.len() == 4 {
                 screen_window = Some([sw[0], sw[1], sw[2], sw[3]]);
             } else {
-                warn(Diagnostic::warning(loc, "\"screenwindow\" should have four values"));
+                warn(Diagnostic::warning(
+                    loc,
+                    "\"screenwindow\" should have four values",
+                ));
             }
         }
         let frame = params.find_one_float("frameaspectratio", -1.0);
@@ -71,7 +82,10 @@ impl CameraParams {
             fov = 2.0 * half_fov;
         }
         if projection == Projection::Perspective && !(fov > 0.0 && fov < 180.0) {
-            warn(Diagnostic::warning(loc, format!("fov {fov} is outside (0, 180); using 90")));
+            warn(Diagnostic::warning(
+                loc,
+                format!("fov {fov} is outside (0, 180); using 90"),
+            ));
             fov = 90.0;
         }
         Some(CameraParams {
@@ -91,7 +105,9 @@ impl Camera {
     /// Builds the camera for a film of `full_resolution` pixels.
     #[must_use]
     pub fn new(params: &CameraParams, camera_to_world: Transform, full_resolution: Vec2) -> Camera {
-        let frame = params.frame_aspect_ratio.unwrap_or(full_resolution.x / full_resolution.y);
+        let frame = params
+            .frame_aspect_ratio
+            .unwrap_or(full_resolution.x / full_resolution.y);
         // The screen window spans [-1, 1] along the shorter image axis.
         let [x0, x1, y0, y1] = params.screen_window.unwrap_or(if frame > 1.0 {
             [-frame, frame, -1.0, 1.0]
@@ -102,9 +118,10 @@ impl Camera {
             Projection::Perspective => Transform::perspective(params.fov, 1e-2, 1000.0),
             Projection::Orthographic => Transform::orthographic(0.0, 1.0),
         };
-        let screen_to_raster = Transform::scale(Vec3::new(full_resolution.x, full_resolution.y, 1.0))
-            * Transform::scale(Vec3::new(1.0 / (x1 - x0), 1.0 / (y0 - y1), 1.0))
-            * Transform::translate(Vec3::new(-x0, -y1, 0.0));
+        let screen_to_raster =
+            Transform::scale(Vec3::new(full_resolution.x, full_resolution.y, 1.0))
+                * Transform::scale(Vec3::new(1.0 / (x1 - x0), 1.0 / (y0 - y1), 1.0))
+                * Transform::translate(Vec3::new(-x0, -y1, 0.0));
         let raster_to_screen = screen_to_raster.inverse();
         let raster_to_camera = camera_to_screen.inverse() * raster_to_screen;
         Camera {
@@ -134,7 +151,9 @@ impl Camera {
             let p_focus = ray.at(ft);
             ray.o = match self.projection {
                 Projection::Perspective => Vec3::new(p_lens.x, p_lens.y, 0.0),
-                Projection::Orthographic => Vec3::new(p_camera.x + p_lens.x, p_camera.y + p_lens.y, 0.0),
+                Projection::Orthographic => {
+                    Vec3::new(p_camera.x + p_lens.x, p_camera.y + p_lens.y, 0.0)
+                }
             };
             ray.d = (p_focus - ray.o).normalize();
         }
@@ -161,13 +180,21 @@ mod tests {
     }
 
     fn sample(x: f32, y: f32) -> CameraSample {
-        CameraSample { p_film: Vec2::new(x, y), p_lens: Vec2::splat(0.5), time: 0.0 }
+        CameraSample {
+            p_film: Vec2::new(x, y),
+            p_lens: Vec2::splat(0.5),
+            time: 0.0,
+        }
     }
 
     #[test]
     fn perspective_center_and_fov_on_shorter_side() {
         // 200x100 image, fov 90 applies to the vertical (shorter) side.
-        let cam = Camera::new(&params(Projection::Perspective, 90.0), Transform::IDENTITY, Vec2::new(200.0, 100.0));
+        let cam = Camera::new(
+            &params(Projection::Perspective, 90.0),
+            Transform::IDENTITY,
+            Vec2::new(200.0, 100.0),
+        );
         let (r, w) = cam.generate_ray(&sample(100.0, 50.0));
         assert_eq!(w, 1.0);
         assert!((r.d - Vec3::Z).length() < 1e-5);
@@ -181,7 +208,11 @@ mod tests {
 
     #[test]
     fn orthographic_rays_are_parallel() {
-        let cam = Camera::new(&params(Projection::Orthographic, 90.0), Transform::IDENTITY, Vec2::new(100.0, 100.0));
+        let cam = Camera::new(
+            &params(Projection::Orthographic, 90.0),
+            Transform::IDENTITY,
+            Vec2::new(100.0, 100.0),
+        );
         let (a, _) = cam.generate_ray(&sample(0.0, 0.0));
         let (b, _) = cam.generate_ray(&sample(100.0, 100.0));
         assert_eq!(a.d, Vec3::Z);

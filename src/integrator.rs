@@ -108,7 +108,12 @@ struct Whitted<'a> {
 }
 
 impl Whitted<'_> {
-    fn render_tile(&self, seed: u64, bounds: Bounds2i, cancel: &AtomicBool) -> (FilmTile, RenderStats) {
+    fn render_tile(
+        &self,
+        seed: u64,
+        bounds: Bounds2i,
+        cancel: &AtomicBool,
+    ) -> (FilmTile, RenderStats) {
         let setup = self.setup;
         let mut sampler: Sampler = setup.sampler.clone_seeded(seed);
         let mut film_tile = setup.film.tile(bounds);
@@ -122,7 +127,10 @@ impl Whitted<'_> {
             for x in bounds.min.x..bounds.max.x {
                 let pixel = IVec2::new(x, y);
                 sampler.start_pixel(pixel);
-                if x < pixel_bounds.min.x || x >= pixel_bounds.max.x || y < pixel_bounds.min.y || y >= pixel_bounds.max.y
+                if x < pixel_bounds.min.x
+                    || x >= pixel_bounds.max.x
+                    || y < pixel_bounds.min.y
+                    || y >= pixel_bounds.max.y
                 {
                     continue;
                 }
@@ -152,7 +160,13 @@ impl Whitted<'_> {
     }
 
     /// Whitted's incident radiance along `ray`.
-    fn li(&self, ray: &mut Ray, sampler: &mut Sampler, depth: i32, stats: &mut RenderStats) -> Spectrum {
+    fn li(
+        &self,
+        ray: &mut Ray,
+        sampler: &mut Sampler,
+        depth: i32,
+        stats: &mut RenderStats,
+    ) -> Spectrum {
         let scene = &self.setup.scene;
         let mut l = Spectrum::ZERO;
         // Pass through surfaces without a material (bounded, unlike pbrt-v3, to avoid loops).
@@ -252,7 +266,10 @@ mod tests {
 
     #[test]
     fn tiles_cover_bounds_in_row_order() {
-        let b = Bounds2i { min: IVec2::new(-2, -2), max: IVec2::new(258, 100) };
+        let b = Bounds2i {
+            min: IVec2::new(-2, -2),
+            max: IVec2::new(258, 100),
+        };
         let t = tiles(b);
         assert_eq!(t.len(), 17 * 7);
         assert_eq!(t[0].min, IVec2::new(-2, -2));

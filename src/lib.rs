@@ -21,7 +21,7 @@ pub mod materials;
 pub mod mesh_io;
 pub mod rng;
 pub mod samplers;
-pub mod scene;
 pub mod sampling;
+pub mod scene;
 pub mod shapes;
 pub mod spectrum;

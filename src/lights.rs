@@ -124,16 +124,6 @@ pub enum Light {
     DiffuseArea(DiffuseAreaLight),
 }
 
-/// pbrt-v4's `SmoothStep`: 0 below `a`, 1 above `b`, a cubic Hermite ramp in between.
-#[inline]
-fn smooth_step(x: f32, a: f32, b: f32) -> f32 {
-    if a == b {
-        return if x < a { 0.0 } else { 1.0 };
-    }
-    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
-}
-
 impl PointLight {
     /// A point light at the origin of `light_to_world` (pbrt-v3 applies `Translate(from)` to the
     /// current transform before this).
@@ -188,11 +178,8 @@ impl SpotLight {
     }
 
     /// Fraction of the intensity emitted in world direction `w` (from the light outwards):
-    /// 1 inside the falloff cone, 0 outside the total width, and between them a smoothstep in
-    /// `cos(theta)` (pbrt-v4's `SmoothStep`, which this project takes as pbrt-v3 HEAD's). The
-    /// pbrt-v3 release the book describes used `delta^4` there instead, with
-    /// `delta = (cos - cos_total) / (cos_start - cos_total)`; [`Light::power`]'s formula is
-    /// exact for the smoothstep.
+    /// 1 inside the falloff cone, 0 outside the total width, and between them pbrt-v3's
+    /// `delta^4` ramp with `delta = (cos - cos_total) / (cos_start - cos_total)`.
     #[must_use]
     pub fn falloff(&self, w: Vec3) -> f32 {
         let wl = self
@@ -205,10 +192,13 @@ impl SpotLight {
         if cos_theta < self.cos_total_width {
             return 0.0;
         }
-        if cos_theta >= self.cos_falloff_start {
+        if cos_theta > self.cos_falloff_start {
             return 1.0;
         }
-        smooth_step(cos_theta, self.cos_total_width, self.cos_falloff_start)
+        // Compute falloff inside spotlight cone
+        let delta =
+            (cos_theta - self.cos_total_width) / (self.cos_falloff_start - self.cos_total_width);
+        (delta * delta) * (delta * delta)
     }
 }
 
@@ -364,7 +354,7 @@ impl Light {
         match self {
             Light::Point(pl) => 4.0 * PI * pl.intensity,
             Light::Spot(sl) => {
-                // The smoothstep ramp integrates to half the band between the two cones
+                // pbrt-v3's approximation: the ramp counted as half the band between the cones
                 sl.intensity * 2.0 * PI * (1.0 - 0.5 * (sl.cos_falloff_start + sl.cos_total_width))
             }
             Light::Distant(dl) => dl.l * PI * dl.world_radius * dl.world_radius,

@@ -110,7 +110,10 @@ fn imgdiff_main(cli: ImgdiffCli) -> ExitCode {
     println!("mean ratio {:.6}", stats.mean_ratio);
     println!("max |A-B|  {:.6e}", stats.max_abs);
     let (bx, by, rel) = stats.worst_block;
-    println!("worst 8x8 block at pixel ({}, {}): relative difference of means {:.4}", bx, by, rel);
+    println!(
+        "worst 8x8 block at pixel ({}, {}): relative difference of means {:.4}",
+        bx, by, rel
+    );
     if let Some(out) = cli.diff {
         if let Err(e) = imageio::write_image(&out, &imgdiff::difference_image(&a, &b)) {
             eprintln!("error: {}: {e}", out.display());
@@ -124,7 +127,10 @@ fn render_main(cli: Cli) -> ExitCode {
     let start = Instant::now();
     if let Some(n) = cli.nthreads {
         let n = n.max(1);
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
             eprintln!("error: cannot start {n} threads: {e}");
             return ExitCode::FAILURE;
         }
@@ -150,11 +156,18 @@ fn render_main(cli: Cli) -> ExitCode {
         Err(diags) => {
             // Errors were printed as they arrived unless --quiet hid them.
             if cli.quiet {
-                for d in diags.iter().filter(|d| d.severity == pbrt_parser::Severity::Error) {
+                for d in diags
+                    .iter()
+                    .filter(|d| d.severity == pbrt_parser::Severity::Error)
+                {
                     eprintln!("{d}");
                 }
             }
-            let n = diags.iter().filter(|d| d.severity == pbrt_parser::Severity::Error).count().max(errors);
+            let n = diags
+                .iter()
+                .filter(|d| d.severity == pbrt_parser::Severity::Error)
+                .count()
+                .max(errors);
             eprintln!("error: the scene has {n} error(s); nothing rendered");
             return ExitCode::FAILURE;
         }
@@ -163,12 +176,18 @@ fn render_main(cli: Cli) -> ExitCode {
     let build_time = start.elapsed() - parse_time;
     let out_path = PathBuf::from(setup.film.filename());
     if let Err(e) = imageio::check_writable(&out_path) {
-        eprintln!("error: cannot write the output image {}: {e}", out_path.display());
+        eprintln!(
+            "error: cannot write the output image {}: {e}",
+            out_path.display()
+        );
         return ExitCode::FAILURE;
     }
     if let Some(v) = &cli.variance {
         if let Err(e) = imageio::check_writable(v) {
-            eprintln!("error: cannot write the variance image {}: {e}", v.display());
+            eprintln!(
+                "error: cannot write the variance image {}: {e}",
+                v.display()
+            );
             return ExitCode::FAILURE;
         }
     }
@@ -199,7 +218,14 @@ fn render_main(cli: Cli) -> ExitCode {
         }
     }
     if !cli.quiet {
-        print_summary(&out_path, parse_time, build_time, render_time, &stats, summary.clamped_pixels);
+        print_summary(
+            &out_path,
+            parse_time,
+            build_time,
+            render_time,
+            &stats,
+            summary.clamped_pixels,
+        );
     }
     if stats.partial {
         return ExitCode::FAILURE;
@@ -220,7 +246,11 @@ fn spawn_progress_bar(progress: Arc<Progress>) -> std::thread::JoinHandle<()> {
             }
             let frac = done as f64 / total as f64;
             let elapsed = start.elapsed().as_secs_f64();
-            let eta = if frac > 0.0 { elapsed / frac - elapsed } else { f64::NAN };
+            let eta = if frac > 0.0 {
+                elapsed / frac - elapsed
+            } else {
+                f64::NAN
+            };
             let width = 40;
             let filled = (frac * width as f64) as usize;
             eprint!(
@@ -244,7 +274,15 @@ fn print_summary(
     clamped: usize,
 ) {
     let secs = render.as_secs_f64().max(1e-9);
-    eprintln!("wrote {}{}", out.display(), if stats.partial { " (partial: render interrupted)" } else { "" });
+    eprintln!(
+        "wrote {}{}",
+        out.display(),
+        if stats.partial {
+            " (partial: render interrupted)"
+        } else {
+            ""
+        }
+    );
     eprintln!(
         "time: parse {:.3}s, scene build {:.3}s, render {:.3}s",
         parse.as_secs_f64(),
@@ -270,7 +308,9 @@ fn print_summary(
         );
     }
     if clamped > 0 {
-        eprintln!("note: {clamped} pixels had values outside [0, 1] and were clamped in the 8-bit output");
+        eprintln!(
+            "note: {clamped} pixels had values outside [0, 1] and were clamped in the 8-bit output"
+        );
     }
 }
 

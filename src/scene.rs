@@ -35,7 +35,13 @@ impl Scene {
             .filter(|(_, l)| l.flags().0 & crate::lights::LightFlags::INFINITE.0 != 0)
             .map(|(i, _)| i)
             .collect();
-        Scene { bvh, lights, materials, world_bound, infinite_lights }
+        Scene {
+            bvh,
+            lights,
+            materials,
+            world_bound,
+            infinite_lights,
+        }
     }
 
     /// The closest intersection along `ray`, shortening `ray.t_max` to it.

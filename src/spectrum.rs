@@ -73,7 +73,8 @@ fn integrate_xyz(f: impl Fn(f32) -> f32) -> [f32; 3] {
     let mut xyz = [0.0f64; 3];
     let mut y_integral = 0.0f64;
     for i in 0..CIE_SAMPLES {
-        let lambda = CIE_LAMBDA_MIN + i as f32 * (CIE_LAMBDA_MAX - CIE_LAMBDA_MIN) / (CIE_SAMPLES - 1) as f32;
+        let lambda = CIE_LAMBDA_MIN
+            + i as f32 * (CIE_LAMBDA_MAX - CIE_LAMBDA_MIN) / (CIE_SAMPLES - 1) as f32;
         let cie = cie_xyz(lambda);
         let v = f(lambda) as f64;
         for c in 0..3 {
@@ -98,10 +99,17 @@ fn interpolate_samples(samples: &[(f32, f32)], lambda: f32) -> f32 {
             if lambda >= last.0 {
                 return last.1;
             }
-            let i = samples.partition_point(|s| s.0 <= lambda).saturating_sub(1).min(samples.len() - 2);
+            let i = samples
+                .partition_point(|s| s.0 <= lambda)
+                .saturating_sub(1)
+                .min(samples.len() - 2);
             let (l0, v0) = samples[i];
             let (l1, v1) = samples[i + 1];
-            let t = if l1 > l0 { (lambda - l0) / (l1 - l0) } else { 0.0 };
+            let t = if l1 > l0 {
+                (lambda - l0) / (l1 - l0)
+            } else {
+                0.0
+            };
             v0 + t * (v1 - v0)
         }
     }
@@ -110,7 +118,11 @@ fn interpolate_samples(samples: &[(f32, f32)], lambda: f32) -> f32 {
 /// RGB of a spectrum given as `(wavelength nm, value)` pairs (`"spectrum Kd" [300 .3  400 .6 ...]`).
 #[must_use]
 pub fn sampled_to_rgb(samples: &[(f32, f32)]) -> Spectrum {
-    let mut sorted: Vec<(f32, f32)> = samples.iter().copied().filter(|s| s.0.is_finite() && s.1.is_finite()).collect();
+    let mut sorted: Vec<(f32, f32)> = samples
+        .iter()
+        .copied()
+        .filter(|s| s.0.is_finite() && s.1.is_finite())
+        .collect();
     sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
     xyz_to_rgb(integrate_xyz(|l| interpolate_samples(&sorted, l)))
 }

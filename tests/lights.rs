@@ -142,7 +142,7 @@ fn spot_light_cone() {
 }
 
 #[test]
-fn spot_light_falloff_is_monotone_smoothstep() {
+fn spot_light_falloff_is_monotone_delta4() {
     let Light::Spot(sl) = spot() else { panic!() };
     let mut prev = f32::INFINITY;
     for i in 0..=400 {
@@ -160,11 +160,11 @@ fn spot_light_falloff_is_monotone_smoothstep() {
             assert_eq!(f, 0.0, "{deg}");
         }
     }
-    // Between the cones: smoothstep in cos(theta)
+    // Between the cones: pbrt-v3's delta^4 in cos(theta)
     let angle = 27.5f32.to_radians();
     let t = (angle.cos() - sl.cos_total_width) / (sl.cos_falloff_start - sl.cos_total_width);
     let f = sl.falloff(Vec3::new(angle.sin(), -angle.cos(), 0.0));
-    assert!(close(f, t * t * (3.0 - 2.0 * t), 1e-4), "{f}");
+    assert!(close(f, t * t * t * t, 1e-4), "{f}");
     assert!(f > 0.0 && f < 1.0);
 }
 
@@ -196,7 +196,8 @@ fn spot_light_power_and_sample_le() {
     let Light::Spot(sl) = &light else { panic!() };
     let expected = 50.0 * 2.0 * PI * (1.0 - 0.5 * (sl.cos_falloff_start + sl.cos_total_width));
     assert_vec_close(light.power(), Vec3::splat(expected), 1e-5);
-    // Power matches the integral of I * falloff over the sphere
+    // pbrt-v3's power formula counts the falloff band as half lit; the true integral of
+    // I * falloff lies between the inner cone's and the outer cone's power
     let n = 20_000;
     let mut integral = 0.0f64;
     for k in 0..n {
@@ -205,7 +206,13 @@ fn spot_light_power_and_sample_le() {
         let w = Vec3::new(sin as f32, -(cos as f32), 0.0);
         integral += sl.falloff(w) as f64 * 2.0 * std::f64::consts::PI * (2.0 / n as f64);
     }
-    assert!(close(50.0 * integral as f32, expected, 2e-3), "{integral}");
+    let inner = 50.0 * 2.0 * PI * (1.0 - sl.cos_falloff_start);
+    let outer = 50.0 * 2.0 * PI * (1.0 - sl.cos_total_width);
+    let exact = 50.0 * integral as f32;
+    assert!(
+        inner <= exact && exact <= outer && inner <= expected && expected <= outer,
+        "{integral}"
+    );
     for u in grid(8) {
         let s = light.sample_le(u, Vec2::ZERO, 0.0).unwrap();
         assert_vec_close(s.ray.o, sl.p_light, 1e-6);

@@ -83,8 +83,10 @@ fn transform_needs_brackets_and_16_numbers() {
         "error: test.pbrt:1:11: expected '[' after Transform, found \"1\"\n 1 | Transform 1 2 3\n   |           ^"
     );
     let sixteen = "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1";
-    assert!(error(&format!("ConcatTransform [ {sixteen} 1 ]")).contains("ConcatTransform takes 16 numbers"));
-    assert!(error("ConcatTransform [ 1 2 ]").contains("expected a number for ConcatTransform, found \"]\""));
+    assert!(error(&format!("ConcatTransform [ {sixteen} 1 ]"))
+        .contains("ConcatTransform takes 16 numbers"));
+    assert!(error("ConcatTransform [ 1 2 ]")
+        .contains("expected a number for ConcatTransform, found \"]\""));
 }
 
 #[test]
@@ -97,9 +99,13 @@ fn bad_escape() {
 
 #[test]
 fn unknown_param_type_is_a_warning() {
-    let (res, cat, w) = run("WorldBegin\nShape \"sphere\" \"colour Kd\" [1 2 3] \"float radius\" 2\nWorldEnd\n");
+    let (res, cat, w) =
+        run("WorldBegin\nShape \"sphere\" \"colour Kd\" [1 2 3] \"float radius\" 2\nWorldEnd\n");
     assert_eq!(res, Ok(()));
-    assert_eq!(cat, "WorldBegin\nShape \"sphere\" \"float radius\" [ 2 ]\nWorldEnd\n");
+    assert_eq!(
+        cat,
+        "WorldBegin\nShape \"sphere\" \"float radius\" [ 2 ]\nWorldEnd\n"
+    );
     assert_eq!(
         w,
         ["warning: test.pbrt:2:16: unknown parameter type \"colour\"; parameter \"Kd\" skipped\n 2 | Shape \"sphere\" \"colour Kd\" [1 2 3] \"float radius\" 2\n   |                ^"]
@@ -160,7 +166,8 @@ fn param_value_warnings() {
 
 #[test]
 fn unused_param() {
-    let (ps, _) = common::shape_params("WorldBegin\nShape \"sphere\" \"float radus\" 1 \"float radius\" 2");
+    let (ps, _) =
+        common::shape_params("WorldBegin\nShape \"sphere\" \"float radus\" 1 \"float radius\" 2");
     assert_eq!(ps.find_one_float("radius", 1.0), 2.0);
     let unused: Vec<String> = ps.report_unused().iter().map(ToString::to_string).collect();
     assert_eq!(

@@ -22,7 +22,10 @@ fn pbrt_files(dir: &Path, out: &mut Vec<PathBuf>) {
 #[test]
 fn all_fixtures_parse_and_round_trip() {
     let mut files = Vec::new();
-    pbrt_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures"), &mut files);
+    pbrt_files(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures"),
+        &mut files,
+    );
     files.sort();
     assert!(files.len() >= 57, "found only {} fixtures", files.len());
     for f in &files {
@@ -33,7 +36,11 @@ fn all_fixtures_parse_and_round_trip() {
         let warnings: Vec<String> = r.warnings.iter().map(ToString::to_string).collect();
         assert!(warnings.is_empty(), "{}: {warnings:#?}", f.display());
         let cat1 = r.cat.finish();
-        assert!(cat1.contains("WorldBegin") && cat1.contains("WorldEnd"), "{}", f.display());
+        assert!(
+            cat1.contains("WorldBegin") && cat1.contains("WorldEnd"),
+            "{}",
+            f.display()
+        );
         let (res, cat2, w2) = run(&cat1);
         assert_eq!(res, Ok(()), "{}", f.display());
         assert!(w2.is_empty(), "{}: {w2:#?}", f.display());

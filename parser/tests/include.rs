@@ -24,16 +24,27 @@ fn parse(path: &std::path::Path) -> (Result<(), String>, String) {
 #[test]
 fn include_is_relative_to_the_including_file() {
     let d = temp_dir("rel");
-    std::fs::write(d.join("main.pbrt"), "WorldBegin\nInclude \"sub/a.pbrt\"\nWorldEnd\n").unwrap();
+    std::fs::write(
+        d.join("main.pbrt"),
+        "WorldBegin\nInclude \"sub/a.pbrt\"\nWorldEnd\n",
+    )
+    .unwrap();
     std::fs::write(d.join("sub/a.pbrt"), "Import \"b.pbrt\"\n").unwrap();
-    std::fs::write(d.join("sub/b.pbrt"), "Shape \"sphere\" \"spectrum s\" \"s.spd\"\n").unwrap();
+    std::fs::write(
+        d.join("sub/b.pbrt"),
+        "Shape \"sphere\" \"spectrum s\" \"s.spd\"\n",
+    )
+    .unwrap();
     std::fs::write(d.join("sub/s.spd"), "# wavelength value\n400 0.5\n500 1\n").unwrap();
     let (res, cat) = parse(&d.join("main.pbrt"));
     assert_eq!(res, Ok(()));
     let spd = d.join("sub/s.spd");
     assert_eq!(
         cat,
-        format!("WorldBegin\nShape \"sphere\" \"spectrum s\" [ \"{}\" ]\nWorldEnd\n", spd.display())
+        format!(
+            "WorldBegin\nShape \"sphere\" \"spectrum s\" [ \"{}\" ]\nWorldEnd\n",
+            spd.display()
+        )
     );
 }
 
@@ -77,11 +88,18 @@ fn include_depth_is_bounded() {
     // Distinct files, so this is not a cycle: f0 includes f1 includes f2 ...
     let d = temp_dir("deep");
     for i in 0..40 {
-        std::fs::write(d.join(format!("f{i}.pbrt")), format!("Include \"f{}.pbrt\"\n", i + 1)).unwrap();
+        std::fs::write(
+            d.join(format!("f{i}.pbrt")),
+            format!("Include \"f{}.pbrt\"\n", i + 1),
+        )
+        .unwrap();
     }
     let (res, _) = parse(&d.join("f0.pbrt"));
     let err = res.unwrap_err();
-    assert!(err.contains("Include nested more than 32 levels deep"), "{err}");
+    assert!(
+        err.contains("Include nested more than 32 levels deep"),
+        "{err}"
+    );
     assert_eq!(err.matches("note: included from").count(), 31);
 }
 
@@ -97,9 +115,19 @@ fn missing_scene_file() {
 #[test]
 fn missing_spectrum_file_warns() {
     let d = temp_dir("spd");
-    std::fs::write(d.join("m.pbrt"), "WorldBegin Material \"matte\" \"spectrum Kd\" \"x.spd\"").unwrap();
+    std::fs::write(
+        d.join("m.pbrt"),
+        "WorldBegin Material \"matte\" \"spectrum Kd\" \"x.spd\"",
+    )
+    .unwrap();
     let mut r = Recorder::default();
     parse_file(&d.join("m.pbrt"), &mut r).unwrap();
     assert_eq!(r.warnings.len(), 1);
-    assert!(r.warnings[0].message.starts_with("unable to read spectrum file"), "{}", r.warnings[0]);
+    assert!(
+        r.warnings[0]
+            .message
+            .starts_with("unable to read spectrum file"),
+        "{}",
+        r.warnings[0]
+    );
 }

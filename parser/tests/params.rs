@@ -27,14 +27,29 @@ fn every_parameter_type() {
     assert_eq!(ps.find_vector3s("v3"), Some(&[1.0, 0.0, 0.0][..]));
     assert_eq!(ps.find_one_normal("N", [0.0; 3]), [0.0, 1.0, 0.0]);
     assert_eq!(ps.find_normals("N3"), Some(&[1.0, 1.0, 1.0][..]));
-    assert_eq!(ps.find_one_spectrum("a"), Some(SpectrumValue::Rgb([0.1, 0.2, 0.3])));
-    assert_eq!(ps.find_one_spectrum("b"), Some(SpectrumValue::Rgb([1.0, 2.0, 3.0])));
-    assert_eq!(ps.find_one_spectrum("c"), Some(SpectrumValue::Xyz([4.0, 5.0, 6.0])));
+    assert_eq!(
+        ps.find_one_spectrum("a"),
+        Some(SpectrumValue::Rgb([0.1, 0.2, 0.3]))
+    );
+    assert_eq!(
+        ps.find_one_spectrum("b"),
+        Some(SpectrumValue::Rgb([1.0, 2.0, 3.0]))
+    );
+    assert_eq!(
+        ps.find_one_spectrum("c"),
+        Some(SpectrumValue::Xyz([4.0, 5.0, 6.0]))
+    );
     assert_eq!(
         ps.find_one_spectrum("d"),
-        Some(SpectrumValue::Blackbody { temperature: 6500.0, scale: 2.0 })
+        Some(SpectrumValue::Blackbody {
+            temperature: 6500.0,
+            scale: 2.0
+        })
     );
-    assert_eq!(ps.find_one_spectrum("e"), Some(SpectrumValue::Samples(vec![(400.0, 1.0), (500.0, 2.0)])));
+    assert_eq!(
+        ps.find_one_spectrum("e"),
+        Some(SpectrumValue::Samples(vec![(400.0, 1.0), (500.0, 2.0)]))
+    );
     assert!(ps.find_one_bool("on", false));
     assert!(!ps.find_one_bool("off", true));
     assert!(ps.find_one_bool("bare", false));
@@ -51,7 +66,10 @@ fn lookups_match_name_and_type() {
     assert_eq!(ps.find_texture("Kd"), None);
     assert_eq!(ps.find_one_int("scale", 7), 7);
     let unused: Vec<String> = ps.report_unused().into_iter().map(|d| d.message).collect();
-    assert_eq!(unused, ["parameter \"scale\" not used", "parameter \"Kd\" not used"]);
+    assert_eq!(
+        unused,
+        ["parameter \"scale\" not used", "parameter \"Kd\" not used"]
+    );
     assert_eq!(ps.find_one_float("missing", 3.0), 3.0);
     assert_eq!(ps.loc_of("Kd").map(|l| l.col), Some(38));
 }
@@ -65,8 +83,12 @@ fn later_duplicate_wins_and_shadowed_is_not_reported() {
 
 #[test]
 fn numbers_in_all_spellings() {
-    let (ps, _) = shape_params("WorldBegin Shape \"t\" \"float f\" [1 -.5 +3 1e-3 2.E4 1. 0.25E+2]");
-    assert_eq!(ps.find_floats("f"), Some(&[1.0, -0.5, 3.0, 1e-3, 2e4, 1.0, 25.0][..]));
+    let (ps, _) =
+        shape_params("WorldBegin Shape \"t\" \"float f\" [1 -.5 +3 1e-3 2.E4 1. 0.25E+2]");
+    assert_eq!(
+        ps.find_floats("f"),
+        Some(&[1.0, -0.5, 3.0, 1e-3, 2e4, 1.0, 25.0][..])
+    );
 }
 
 #[test]
