@@ -11,7 +11,7 @@
 
 use std::fmt;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// A scene file's text, kept alive by the [`Loc`]s that point into it.
 pub struct SourceFile {
@@ -21,12 +21,19 @@ pub struct SourceFile {
     pub dir: PathBuf,
     /// The full text.
     pub text: String,
+    /// Offsets of line starts, built on first use by [`Loc::line_text`].
+    line_starts: OnceLock<Vec<usize>>,
 }
 
 impl SourceFile {
     /// Wraps a file's text; `dir` is where its relative file names resolve.
     pub fn new(path: PathBuf, dir: PathBuf, text: String) -> Self {
-        SourceFile { path, dir, text }
+        SourceFile {
+            path,
+            dir,
+            text,
+            line_starts: OnceLock::new(),
+        }
     }
 }
 
@@ -62,8 +69,17 @@ impl Loc {
         if self.line == 0 {
             return "";
         }
-        let line = self.file.text.split('\n').nth(self.line as usize - 1);
-        let line = line.unwrap_or("");
+        let text = self.file.text.as_str();
+        let starts = self.file.line_starts.get_or_init(|| {
+            std::iter::once(0)
+                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                .collect()
+        });
+        let i = self.line as usize - 1;
+        let (Some(&start), end) = (starts.get(i), starts.get(i + 1)) else {
+            return "";
+        };
+        let line = &text[start..end.map_or(text.len(), |e| e - 1)];
         line.strip_suffix('\r').unwrap_or(line)
     }
 
@@ -148,14 +164,8 @@ impl fmt::Display for Diagnostic {
         if !self.loc.is_unknown() {
             let num = self.loc.line.to_string();
             let pad = " ".repeat(num.len());
-            let text = self.loc.line_text();
-            // Keep tabs so the caret lines up under the same characters.
-            let lead: String = text
-                .chars()
-                .take(self.loc.col.saturating_sub(1) as usize)
-                .map(|c| if c == '\t' { '\t' } else { ' ' })
-                .collect();
-            write!(f, "\n {num} | {text}\n {pad} | {lead}^")?;
+            let (text, caret) = source_window(self.loc.line_text(), self.loc.col as usize);
+            write!(f, "\n {num} | {text}\n {pad} | {caret}^")?;
         }
         for (loc, msg) in &self.notes {
             write!(f, "\nnote: {msg} {loc}")?;
@@ -165,3 +175,50 @@ impl fmt::Display for Diagnostic {
 }
 
 impl std::error::Error for Diagnostic {}
+
+/// Longest source excerpt shown under a message, in characters.
+const MAX_EXCERPT: usize = 100;
+
+/// The part of `line` to show and the indentation of the caret under
+/// column `col`. Long lines (inline meshes) are cut around the column.
+fn source_window(line: &str, col: usize) -> (String, String) {
+    let col = col.max(1);
+    let skip = col.saturating_sub(MAX_EXCERPT / 2);
+    let mut rest = line.chars().skip(skip);
+    let shown: String = rest.by_ref().take(MAX_EXCERPT).collect();
+    let mut text = if skip > 0 {
+        "...".to_string()
+    } else {
+        String::new()
+    };
+    // Keep tabs so the caret lines up under the same characters.
+    let mut caret = " ".repeat(text.len());
+    caret.extend(shown.chars().take((col - 1).saturating_sub(skip)).map(|c| {
+        if c == '\t' {
+            '\t'
+        } else {
+            ' '
+        }
+    }));
+    text.push_str(&shown);
+    if rest.next().is_some() {
+        text.push_str("...");
+    }
+    (text, caret)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::source_window;
+
+    #[test]
+    fn long_lines_are_cut_around_the_column() {
+        let line = "x".repeat(1000);
+        let (text, caret) = source_window(&line, 500);
+        assert_eq!(text.len(), 106);
+        assert!(text.starts_with("...") && text.ends_with("..."));
+        assert_eq!(caret.len(), 3 + 50 - 1);
+        let (text, caret) = source_window("\tab", 2);
+        assert_eq!((text.as_str(), caret.as_str()), ("\tab", "\t"));
+    }
+}

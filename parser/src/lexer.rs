@@ -51,6 +51,14 @@ fn comment(i: &str) -> PResult<'_, &str> {
 
 /// Skips whitespace and comments.
 fn trivia(i: &str) -> &str {
+    // Fast path for the common case of one space between numbers.
+    let b = i.as_bytes();
+    let sep = |c: u8| matches!(c, b' ' | b'\n' | b'\t' | b'\r' | b'#');
+    match b {
+        [c, ..] if !sep(*c) => return i,
+        [b' ', c, ..] if !sep(*c) => return &i[1..],
+        _ => {}
+    }
     let r: PResult<'_, usize> = many0_count(alt((multispace1, comment))).parse(i);
     r.map_or(i, |(rest, _)| rest)
 }
@@ -67,6 +75,13 @@ fn string_run(i: &str) -> PResult<'_, &str> {
 
 /// Parses a whole word as an `f32`; `None` if it is not a number.
 pub(crate) fn parse_f32(w: &str) -> Option<f32> {
+    // Fast path: with only digits, signs, '.' and 'e', std's parser accepts
+    // exactly what nom's recognize_float does (no "inf"/"nan").
+    if w.bytes()
+        .all(|c| matches!(c, b'0'..=b'9' | b'.' | b'e' | b'E' | b'+' | b'-'))
+    {
+        return w.parse().ok();
+    }
     match recognize_float::<&str, ()>(w) {
         Ok(("", _)) => w.parse().ok(),
         _ => None,
@@ -113,7 +128,8 @@ pub(crate) struct Lexer {
     pos: usize,
     // Line counting moves forward incrementally, so each byte is scanned once.
     line: u32,
-    line_start: usize,
+    /// Column (in characters) of offset `counted`.
+    col: usize,
     counted: usize,
 }
 
@@ -123,7 +139,7 @@ impl Lexer {
             src,
             pos: 0,
             line: 1,
-            line_start: 0,
+            col: 1,
             counted: 0,
         }
     }
@@ -232,26 +248,33 @@ impl Lexer {
     /// The location of byte offset `off` in this file.
     pub fn loc(&mut self, off: usize) -> Loc {
         let text = self.src.text.as_str();
-        let off = off.min(text.len());
+        let mut off = off.min(text.len());
+        while !text.is_char_boundary(off) {
+            off -= 1;
+        }
         if off < self.counted {
             self.line = 1;
-            self.line_start = 0;
+            self.col = 1;
             self.counted = 0;
         }
-        for (i, b) in text.as_bytes()[self.counted..off].iter().enumerate() {
-            if *b == b'\n' {
-                self.line = self.line.saturating_add(1);
-                self.line_start = self.counted + i + 1;
+        // Advance line and column over the new bytes only, so that many
+        // locations on one long line stay linear.
+        let seg = &text[self.counted..off];
+        match seg.rfind('\n') {
+            Some(last) => {
+                let n = seg.bytes().filter(|&b| b == b'\n').count();
+                self.line = self
+                    .line
+                    .saturating_add(u32::try_from(n).unwrap_or(u32::MAX));
+                self.col = seg[last + 1..].chars().count() + 1;
             }
+            None => self.col += seg.chars().count(),
         }
         self.counted = off;
-        let col = text
-            .get(self.line_start..off)
-            .map_or(1, |s| s.chars().count() + 1);
         Loc {
             file: self.src.clone(),
             line: self.line,
-            col: u32::try_from(col).unwrap_or(u32::MAX),
+            col: u32::try_from(self.col).unwrap_or(u32::MAX),
         }
     }
 }

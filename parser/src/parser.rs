@@ -114,7 +114,8 @@ impl<'t> Parser<'t> {
     }
 
     fn next(&mut self) -> PResult<Option<Token>> {
-        self.lx().next_token().or_else(|e| Err(self.lex_err(e)))
+        let r = self.lx().next_token();
+        r.map_err(|e| self.lex_err(e))
     }
 
     /// The next token, which must exist: `what` says what was expected.
