@@ -43,6 +43,8 @@ pub struct Options {
     pub crop_window: Option<[f32; 4]>,
     /// Print diagnostics to stderr as they arrive.
     pub print_diagnostics: bool,
+    /// Keep per-pixel sample statistics for a variance image.
+    pub variance: bool,
 }
 
 /// Largest index count or vertex count accepted for one mesh.

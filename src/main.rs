@@ -141,6 +141,7 @@ fn render_main(cli: Cli) -> ExitCode {
         seed: cli.seed,
         crop_window: cli.cropwindow.as_ref().map(|c| [c[0], c[1], c[2], c[3]]),
         print_diagnostics: !cli.quiet,
+        variance: cli.variance.is_some(),
     };
     let mut builder = api::SceneBuilder::new(options.clone());
     for scene in &cli.scenes {
@@ -203,8 +204,7 @@ fn render_main(cli: Cli) -> ExitCode {
         let _ = h.join();
     }
 
-    let image = setup.film.image();
-    let summary = match imageio::write_image(&out_path, &image) {
+    let summary = match setup.film.write_image() {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: cannot write {}: {e}", out_path.display());
