@@ -1,0 +1,198 @@
+//! BVH tests: closest hit and any hit agree with a brute-force loop over the primitives
+//! (proptest), empty scenes, and degenerate input that must build without blowing up.
+
+mod shapes_common;
+
+use std::sync::Arc;
+
+use glam::Vec3;
+use pbrt_rs::bvh::{Bvh, Primitive, NO_MATERIAL};
+use pbrt_rs::geometry::{Ray, Transform};
+use pbrt_rs::shapes::{Shape, Triangle, TriangleMesh};
+use proptest::prelude::{prop_assert, prop_assert_eq, proptest, ProptestConfig};
+use shapes_common::*;
+
+fn prims(shapes: Vec<Shape>) -> Vec<Primitive> {
+    shapes
+        .into_iter()
+        .map(|shape| Primitive {
+            shape,
+            material: NO_MATERIAL,
+            area_light: None,
+        })
+        .collect()
+}
+
+/// A soup of random triangles plus a few spheres and disks.
+fn soup(seed: u64, n: usize, spread: f32) -> Vec<Shape> {
+    let mut rng = Rng::new(seed);
+    let mut p = Vec::new();
+    for _ in 0..n {
+        let c = rng.v3(-spread, spread);
+        let s = rng.log_range(0.01, 1.0);
+        for _ in 0..3 {
+            p.push(c + rng.v3(-s, s));
+        }
+    }
+    let idx = (0..3 * n as u32).collect();
+    let mut shapes = mesh_shapes(TriangleMesh::new(
+        &Transform::IDENTITY,
+        false,
+        idx,
+        p,
+        None,
+        None,
+        None,
+    ));
+    for i in 0..n / 16 {
+        let t = Transform::translate(rng.v3(-spread, spread));
+        let r = rng.range(0.05, 0.5);
+        if i % 2 == 0 {
+            shapes.push(sphere(&t, false, r, -r, r, 360.0));
+        } else {
+            shapes.push(disk(&t, false, 0.0, r, 0.0, 360.0));
+        }
+    }
+    shapes
+}
+
+fn brute_force(bvh: &Bvh, ray: &Ray) -> Option<(f32, u32)> {
+    let mut ray = *ray;
+    let mut best = None;
+    for (i, p) in bvh.primitives.iter().enumerate() {
+        if let Some(h) = p.shape.intersect_hit(&ray) {
+            ray.t_max = h.t;
+            best = Some((h.t, i as u32));
+        }
+    }
+    best
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    #[test]
+    fn bvh_matches_brute_force(seed in 0u64..1_000_000, n in 1usize..400,
+                               max_prims in 1usize..8, spread in 0.1f32..10.0) {
+        let bvh = Bvh::build(prims(soup(seed, n, spread)), max_prims);
+        prop_assert_eq!(bvh.primitives.len(), n + n / 16);
+        let mut rng = Rng::new(seed ^ 0xabcd);
+        for k in 0..300 {
+            let o = rng.v3(-2.0 * spread, 2.0 * spread);
+            let d = if k % 3 == 0 {
+                // Axis-aligned directions exercise the infinite inverse-direction path
+                let mut d = Vec3::ZERO;
+                d[k % 9 / 3] = if rng.f() < 0.5 { -1.0 } else { 1.0 };
+                d
+            } else {
+                rng.v3(-spread, spread) - o
+            };
+            let mut ray = Ray::new(o, d);
+            if k % 5 == 0 {
+                ray.t_max = rng.range(0.0, 2.0);
+            }
+            let expected = brute_force(&bvh, &ray);
+            let mut r = ray;
+            let got = bvh.intersect(&mut r);
+            prop_assert_eq!(bvh.intersect_p(&ray), expected.is_some());
+            match (expected, got) {
+                (None, None) => prop_assert_eq!(r.t_max, ray.t_max),
+                (Some((t, prim)), Some(si)) => {
+                    prop_assert_eq!(r.t_max, t);
+                    // Exact ties between primitives may resolve either way
+                    if si.prim != prim {
+                        let other = bvh.primitives[si.prim as usize].shape.intersect_hit(&ray);
+                        prop_assert_eq!(other.map(|h| h.t), Some(t));
+                    }
+                    let hit_shape = &bvh.primitives[si.prim as usize].shape;
+                    let (_, direct) = hit_shape.intersect(&ray).unwrap();
+                    prop_assert_eq!(direct.it.p, si.it.p);
+                }
+                (e, g) => prop_assert!(false, "brute force {:?}, bvh {:?}", e, g.map(|s| s.prim)),
+            }
+        }
+    }
+}
+
+#[test]
+fn empty_bvh() {
+    let bvh = Bvh::build(Vec::new(), 4);
+    let mut ray = Ray::new(Vec3::ZERO, Vec3::X);
+    assert!(bvh.intersect(&mut ray).is_none());
+    assert!(!bvh.intersect_p(&ray));
+    assert!(bvh.world_bound().is_empty());
+}
+
+#[test]
+fn single_primitive_and_bounds() {
+    let s = sphere(&Transform::translate(Vec3::X * 3.0), false, 1.0, -1.0, 1.0, 360.0);
+    let bvh = Bvh::build(prims(vec![s]), 4);
+    let b = bvh.world_bound();
+    assert!((b.min - Vec3::new(2.0, -1.0, -1.0)).length() < 1e-5);
+    let mut ray = Ray::new(Vec3::ZERO, Vec3::X);
+    let si = bvh.intersect(&mut ray).expect("hit");
+    assert_eq!(si.prim, 0);
+    assert!((ray.t_max - 2.0).abs() < 1e-5);
+}
+
+#[test]
+fn degenerate_input_builds() {
+    // Many coincident triangles (all centroids equal), zero-area ones, and a long line of
+    // exponentially spaced triangles (a worst case for SAH depth)
+    let mut p = Vec::new();
+    for _ in 0..100_000 {
+        p.extend([Vec3::ZERO, Vec3::X, Vec3::Y]);
+    }
+    for i in 0..10_000 {
+        let c = Vec3::splat(i as f32 * 0.01);
+        p.extend([c, c, c + Vec3::X]);
+    }
+    for i in 0..120 {
+        let c = Vec3::X * 1.3f32.powi(i);
+        let w = 1e-2 * c.x;
+        p.extend([c, c + Vec3::Y * w, c + Vec3::Z * w]);
+    }
+    let idx = (0..p.len() as u32).collect();
+    let mesh = Arc::new(TriangleMesh::new(
+        &Transform::IDENTITY,
+        false,
+        idx,
+        p,
+        None,
+        None,
+        None,
+    ));
+    let shapes: Vec<Shape> = (0..mesh.triangle_count() as u32)
+        .map(|index| {
+            Shape::Triangle(Triangle {
+                mesh: mesh.clone(),
+                index,
+            })
+        })
+        .collect();
+    let n = shapes.len();
+    let bvh = Bvh::build(prims(shapes), 4);
+    assert_eq!(bvh.primitives.len(), n);
+    let mut ray = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+    let si = bvh.intersect(&mut ray).expect("hit");
+    assert!((ray.t_max - 1.0).abs() < 1e-6 && si.it.n.is_finite());
+    let c = 1.3f32.powi(100);
+    let far = Ray::new(Vec3::new(1.1 * c, 2e-3 * c, 2e-3 * c), -Vec3::X);
+    let brute = bvh.primitives.iter().filter(|p| p.shape.intersect_p(&far)).count();
+    assert!(brute > 0, "brute force misses too");
+    assert!(bvh.intersect_p(&far));
+}
+
+#[test]
+fn build_is_deterministic() {
+    let shapes = soup(7, 100_000, 50.0);
+    let a = Bvh::build(prims(shapes.clone()), 4);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let b = pool.install(|| Bvh::build(prims(shapes), 4));
+    let key = |bvh: &Bvh| -> Vec<[f32; 3]> {
+        bvh.primitives
+            .iter()
+            .map(|p| p.shape.world_bound().min.to_array())
+            .collect()
+    };
+    assert_eq!(key(&a), key(&b));
+}
