@@ -41,6 +41,9 @@ struct LinearNode {
 
 const _: () = assert!(std::mem::size_of::<LinearNode>() == 32);
 
+#[cfg(test)]
+thread_local!(static NODE_VISITS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) });
+
 /// Traversal stack depth; the build keeps the tree no deeper than this.
 const STACK_SIZE: usize = 64;
 /// Past this depth the build stops using the SAH and splits by equal counts, which bounds
@@ -119,7 +122,11 @@ impl Bvh {
         let mut slots: Vec<Option<Primitive>> = primitives.into_iter().map(Some).collect();
         let ordered: Vec<Primitive> = info
             .iter()
-            .map(|pi| slots[pi.index as usize].take().expect("each primitive once"))
+            .map(|pi| {
+                slots[pi.index as usize]
+                    .take()
+                    .expect("each primitive once")
+            })
             .collect();
         drop(info);
         // Compute the depth-first representation of the tree
@@ -186,6 +193,8 @@ impl Bvh {
         let mut current = 0usize;
         loop {
             let node = &self.nodes[current];
+            #[cfg(test)]
+            NODE_VISITS.with(|c| c.set(c.get() + 1));
             if box_hit(node, ray, inv_dir, dir_is_neg) {
                 if node.n_prims > 0 {
                     // Intersect ray with primitives in leaf BVH node
@@ -279,7 +288,12 @@ fn bucket_of(centroid_bounds: &Bounds3, c: Vec3, dim: usize) -> usize {
 
 /// pbrt-v3's `recursiveBuild` over `info` (which starts at position `first` of the whole
 /// array): partitions `info` in place and returns the subtree.
-fn recursive_build(info: &mut [PrimInfo], first: usize, depth: usize, max_prims: usize) -> BuildNode {
+fn recursive_build(
+    info: &mut [PrimInfo],
+    first: usize,
+    depth: usize,
+    max_prims: usize,
+) -> BuildNode {
     let n = info.len();
     // Compute bounds of all primitives in BVH node
     let bounds = info
@@ -293,7 +307,9 @@ fn recursive_build(info: &mut [PrimInfo], first: usize, depth: usize, max_prims:
         .iter()
         .fold(Bounds3::EMPTY, |b, pi| b.union_point(pi.centroid));
     let dim = centroid_bounds.maximum_extent();
-    let degenerate = !(centroid_bounds.max[dim] > centroid_bounds.min[dim]);
+    let extent = centroid_bounds.max[dim] - centroid_bounds.min[dim];
+    // (NaN extents count as degenerate too)
+    let degenerate = extent.is_nan() || extent <= 0.0;
     if degenerate && n <= MAX_LEAF_PRIMS {
         // All centroids coincide: no split helps
         return make_leaf(info, bounds, first);
@@ -327,7 +343,10 @@ fn recursive_build(info: &mut [PrimInfo], first: usize, depth: usize, max_prims:
         let mut above = (0usize, Bounds3::EMPTY);
         let inv_area = 1.0 / bounds.surface_area();
         for i in (0..N_BUCKETS - 1).rev() {
-            above = (above.0 + counts[i + 1], above.1.union(&bucket_bounds[i + 1]));
+            above = (
+                above.0 + counts[i + 1],
+                above.1.union(&bucket_bounds[i + 1]),
+            );
             let (c0, b0) = prefix[i];
             cost[i] = 1.0
                 + (c0 as f32 * b0.surface_area() + above.0 as f32 * above.1.surface_area())
@@ -428,5 +447,151 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<LinearNode>) {
             nodes[me].offset = nodes.len() as u32;
             flatten(&children[1], nodes);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// (max depth, leaves, max leaf size) of the flattened tree.
+    pub(super) fn stats(bvh: &Bvh) -> (usize, usize, usize) {
+        fn walk(nodes: &[LinearNode], i: usize, depth: usize, acc: &mut (usize, usize, usize)) {
+            let n = &nodes[i];
+            acc.0 = acc.0.max(depth);
+            if n.n_prims > 0 {
+                acc.1 += 1;
+                acc.2 = acc.2.max(n.n_prims as usize);
+            } else {
+                walk(nodes, i + 1, depth + 1, acc);
+                walk(nodes, n.offset as usize, depth + 1, acc);
+            }
+        }
+        let mut acc = (0, 0, 0);
+        if !bvh.nodes.is_empty() {
+            walk(&bvh.nodes, 0, 0, &mut acc);
+        }
+        acc
+    }
+
+    #[test]
+    fn tree_shape_on_a_grid_of_triangles() {
+        use crate::shapes::{Triangle, TriangleMesh};
+        use std::sync::Arc;
+        let n = 200;
+        let mut p = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let c = Vec3::new(i as f32, j as f32, 0.0);
+                p.extend([c, c + Vec3::X * 0.9, c + Vec3::Y * 0.9]);
+            }
+        }
+        let idx = (0..p.len() as u32).collect();
+        let mesh = Arc::new(TriangleMesh::new(
+            &crate::geometry::Transform::IDENTITY,
+            false,
+            idx,
+            p,
+            None,
+            None,
+            None,
+        ));
+        let prims = (0..mesh.triangle_count() as u32)
+            .map(|index| Primitive {
+                shape: Shape::Triangle(Triangle {
+                    mesh: mesh.clone(),
+                    index,
+                }),
+                material: super::NO_MATERIAL,
+                area_light: None,
+            })
+            .collect();
+        let bvh = Bvh::build(prims, 4);
+        let (depth, leaves, max_leaf) = stats(&bvh);
+        eprintln!(
+            "depth {depth} leaves {leaves} max leaf {max_leaf} nodes {}",
+            bvh.nodes.len()
+        );
+        assert!(depth <= STACK_SIZE && max_leaf <= 4);
+        assert!(leaves >= (n * n) / 4);
+        // Count node visits for a ray straight down
+        let mut visits = 0;
+        let mut ray = Ray::new(Vec3::new(50.2, 70.2, 1.0), -Vec3::Z);
+        bvh.traverse(&mut ray, |_, _| {
+            visits += 1;
+            false
+        });
+        eprintln!("prims tested {visits}");
+        assert!(visits <= 16);
+    }
+
+    #[test]
+    fn sphere_mesh_visits() {
+        use crate::shapes::{Triangle, TriangleMesh};
+        use std::sync::Arc;
+        let n = 224u32;
+        let mut p = Vec::new();
+        for i in 0..=n {
+            let theta = std::f32::consts::PI * i as f32 / n as f32;
+            for j in 0..n {
+                let phi = 2.0 * std::f32::consts::PI * j as f32 / n as f32;
+                p.push(Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                ));
+            }
+        }
+        let mut idx = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b) = (i * n + j, i * n + (j + 1) % n);
+                idx.extend([a, b, b + n, a, b + n, a + n]);
+            }
+        }
+        let mesh = Arc::new(TriangleMesh::new(
+            &crate::geometry::Transform::IDENTITY,
+            false,
+            idx,
+            p,
+            None,
+            None,
+            None,
+        ));
+        let prims = (0..mesh.triangle_count() as u32)
+            .map(|index| Primitive {
+                shape: Shape::Triangle(Triangle {
+                    mesh: mesh.clone(),
+                    index,
+                }),
+                material: super::NO_MATERIAL,
+                area_light: None,
+            })
+            .collect();
+        let bvh = Bvh::build(prims, 4);
+        eprintln!("stats {:?}", stats(&bvh));
+        let mut total = 0;
+        for k in 0..100 {
+            let d = Vec3::new(
+                (k as f32 * 0.37).sin(),
+                (k as f32 * 0.71).cos(),
+                (k as f32 * 0.13).sin() - 0.3,
+            );
+            let mut ray = Ray::new(Vec3::new(0.1, -0.2, 0.05), d);
+            let mut visits = 0;
+            bvh.traverse(&mut ray, |i, r| {
+                visits += 1;
+                if let Some(h) = bvh.primitives[i as usize].shape.intersect_hit(r) {
+                    r.t_max = h.t;
+                }
+                false
+            });
+            total += visits;
+        }
+        eprintln!(
+            "avg prims tested {} nodes {}",
+            total as f32 / 100.0,
+            NODE_VISITS.with(|c| c.get()) as f32 / 100.0
+        );
     }
 }

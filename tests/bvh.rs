@@ -124,7 +124,14 @@ fn empty_bvh() {
 
 #[test]
 fn single_primitive_and_bounds() {
-    let s = sphere(&Transform::translate(Vec3::X * 3.0), false, 1.0, -1.0, 1.0, 360.0);
+    let s = sphere(
+        &Transform::translate(Vec3::X * 3.0),
+        false,
+        1.0,
+        -1.0,
+        1.0,
+        360.0,
+    );
     let bvh = Bvh::build(prims(vec![s]), 4);
     let b = bvh.world_bound();
     assert!((b.min - Vec3::new(2.0, -1.0, -1.0)).length() < 1e-5);
@@ -177,7 +184,11 @@ fn degenerate_input_builds() {
     assert!((ray.t_max - 1.0).abs() < 1e-6 && si.it.n.is_finite());
     let c = 1.3f32.powi(100);
     let far = Ray::new(Vec3::new(1.1 * c, 2e-3 * c, 2e-3 * c), -Vec3::X);
-    let brute = bvh.primitives.iter().filter(|p| p.shape.intersect_p(&far)).count();
+    let brute = bvh
+        .primitives
+        .iter()
+        .filter(|p| p.shape.intersect_p(&far))
+        .count();
     assert!(brute > 0, "brute force misses too");
     assert!(bvh.intersect_p(&far));
 }
@@ -186,7 +197,10 @@ fn degenerate_input_builds() {
 fn build_is_deterministic() {
     let shapes = soup(7, 100_000, 50.0);
     let a = Bvh::build(prims(shapes.clone()), 4);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let b = pool.install(|| Bvh::build(prims(shapes), 4));
     let key = |bvh: &Bvh| -> Vec<[f32; 3]> {
         bvh.primitives

@@ -50,7 +50,10 @@ fn bench_bvh() {
             })
             .collect();
         let start = Instant::now();
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         let bvh = pool.install(|| Bvh::build(prims, 4));
         let build = start.elapsed();
         let mut rng = Rng::new(1);

@@ -18,11 +18,7 @@ fn random_shape(rng: &mut Rng, kind: u32) -> (Shape, f32, Vec3) {
     let tr = rng.v3(-1.0, 1.0) * s * rng.range(0.0, 10.0);
     match kind {
         0 => {
-            let p = [
-                tr + rng.v3(-s, s),
-                tr + rng.v3(-s, s),
-                tr + rng.v3(-s, s),
-            ];
+            let p = [tr + rng.v3(-s, s), tr + rng.v3(-s, s), tr + rng.v3(-s, s)];
             (triangle(&Transform::IDENTITY, false, p), s, tr)
         }
         1 => {
@@ -102,7 +98,14 @@ fn spawn_ray_to_is_not_blocked_by_its_end_surfaces() {
             let d = rng.v3(-1.0, 1.0).normalize() * s * rng.range(2.1, 5.0);
             (
                 sphere(&random_transform(&mut rng, 1.0, tr), false, s, -s, s, 360.0),
-                sphere(&random_transform(&mut rng, 1.0, tr + d), false, s, -s, s, 360.0),
+                sphere(
+                    &random_transform(&mut rng, 1.0, tr + d),
+                    false,
+                    s,
+                    -s,
+                    s,
+                    360.0,
+                ),
             )
         };
         let (ia, _) = a.sample_area(rng.u2());
@@ -192,7 +195,11 @@ fn zero_area_triangles_are_never_hit() {
         [Vec3::ZERO, Vec3::X, 2.0 * Vec3::X],
         [Vec3::ONE, Vec3::ONE, Vec3::ONE],
         [Vec3::ZERO, Vec3::ZERO, Vec3::Y],
-        [Vec3::ZERO, Vec3::new(1.0, 1.0, 1.0), Vec3::new(3.0, 3.0, 3.0)],
+        [
+            Vec3::ZERO,
+            Vec3::new(1.0, 1.0, 1.0),
+            Vec3::new(3.0, 3.0, 3.0),
+        ],
     ];
     for p in tris {
         let tri = triangle(&Transform::IDENTITY, false, p);
@@ -226,7 +233,12 @@ fn triangle_normal_orientation_follows_pbrt_v3() {
         (mirror, false, None, Vec3::Z),
         (mirror, true, None, -Vec3::Z),
         // Per-vertex normals decide, whatever ReverseOrientation says
-        (Transform::IDENTITY, false, Some(vec![-Vec3::Z; 3]), -Vec3::Z),
+        (
+            Transform::IDENTITY,
+            false,
+            Some(vec![-Vec3::Z; 3]),
+            -Vec3::Z,
+        ),
         (Transform::IDENTITY, true, Some(vec![-Vec3::Z; 3]), -Vec3::Z),
         (Transform::IDENTITY, true, Some(vec![Vec3::Z; 3]), Vec3::Z),
     ];
@@ -265,11 +277,14 @@ fn partial_sphere_uses_the_second_root() {
     let s = sphere(&Transform::IDENTITY, false, 1.0, -1.0, 0.0, 360.0);
     let ray = Ray::new(Vec3::new(0.1, 0.1, 5.0), -Vec3::Z);
     let (t, si) = s.intersect(&ray).expect("hit");
-    assert!((si.it.p.z + (1.0f32 - 0.02).sqrt()).abs() < 1e-5, "{t} {}", si.it.p);
+    assert!(
+        (si.it.p.z + (1.0f32 - 0.02).sqrt()).abs() < 1e-5,
+        "{t} {}",
+        si.it.p
+    );
     // phimax: a quarter sphere is missed in the cut-away region
     let q = sphere(&Transform::IDENTITY, false, 1.0, -1.0, 1.0, 90.0);
-    assert!(q
-        .intersect_p(&Ray::new(Vec3::new(0.5, 0.5, 5.0), -Vec3::Z)));
+    assert!(q.intersect_p(&Ray::new(Vec3::new(0.5, 0.5, 5.0), -Vec3::Z)));
     assert!(!q.intersect_p(&Ray::new(Vec3::new(-0.5, 0.5, 5.0), -Vec3::Z)));
     // Weingarten: on a unit sphere dn/du = dp/du, dn/dv = dp/dv
     let full = sphere(&Transform::IDENTITY, false, 1.0, -1.0, 1.0, 360.0);
@@ -280,14 +295,20 @@ fn partial_sphere_uses_the_second_root() {
     // Disk with a hole
     let d = disk(&Transform::IDENTITY, false, 0.5, 1.0, 0.5, 360.0);
     assert!(!d.intersect_p(&Ray::new(Vec3::new(0.1, 0.1, 5.0), -Vec3::Z)));
-    let (t, si) = d.intersect(&Ray::new(Vec3::new(0.7, 0.1, 5.0), -Vec3::Z)).unwrap();
+    let (t, si) = d
+        .intersect(&Ray::new(Vec3::new(0.7, 0.1, 5.0), -Vec3::Z))
+        .unwrap();
     assert!((t - 4.5).abs() < 1e-5 && (si.it.p.z - 0.5).abs() < 1e-6);
 }
 
 #[test]
 fn areas() {
     let id = Transform::IDENTITY;
-    let t = triangle(&Transform::scale(Vec3::splat(2.0)), false, [Vec3::ZERO, Vec3::X, Vec3::Y]);
+    let t = triangle(
+        &Transform::scale(Vec3::splat(2.0)),
+        false,
+        [Vec3::ZERO, Vec3::X, Vec3::Y],
+    );
     assert!((t.area() - 2.0).abs() < 1e-6);
     assert!((sphere(&id, false, 2.0, -2.0, 2.0, 360.0).area() - 16.0 * PI).abs() < 1e-3);
     assert!((sphere(&id, false, 1.0, 0.0, 1.0, 180.0).area() - PI).abs() < 1e-5);
@@ -506,9 +527,7 @@ fn chi2_sampling(shape: &Shape, reference: &Interaction, seed: u64) -> (f64, f64
             let r = (1.0 - z * z).max(0.0).sqrt();
             for pi in pb * sub..(pb + 1) * sub {
                 let phi = (pi as f64 + 0.5) * dphi;
-                let w = (wx * (r * phi.cos()) as f32
-                    + wy * (r * phi.sin()) as f32
-                    + wz * z as f32)
+                let w = (wx * (r * phi.cos()) as f32 + wy * (r * phi.sin()) as f32 + wz * z as f32)
                     .normalize();
                 if !shape.intersect_p(&reference.spawn_ray(w)) {
                     continue;
@@ -531,7 +550,16 @@ fn chi2_sampling(shape: &Shape, reference: &Interaction, seed: u64) -> (f64, f64
         for pb in 0..PHI_RES {
             let (mut v, mut refine, _) = coarse[zb * PHI_RES + pb];
             // Slivers of the silhouette can hide from the coarse grid next to covered bins
-            for (dzb, dpb) in [(-1i64, -1i64), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)] {
+            for (dzb, dpb) in [
+                (-1i64, -1i64),
+                (-1, 0),
+                (-1, 1),
+                (0, -1),
+                (0, 1),
+                (1, -1),
+                (1, 0),
+                (1, 1),
+            ] {
                 let z = zb as i64 + dzb;
                 if (0..Z_RES as i64).contains(&z) {
                     let p = (pb as i64 + dpb).rem_euclid(PHI_RES as i64);
@@ -551,11 +579,22 @@ fn chi2_sampling(shape: &Shape, reference: &Interaction, seed: u64) -> (f64, f64
     let (p, _) = chi2_p_value(&observed, &expected);
     if std::env::var("CHI2_DEBUG").is_ok() {
         let mut worst: Vec<(f64, usize)> = (0..observed.len())
-            .map(|i| ((observed[i] - expected[i]).powi(2) / expected[i].max(1e-9), i))
+            .map(|i| {
+                (
+                    (observed[i] - expected[i]).powi(2) / expected[i].max(1e-9),
+                    i,
+                )
+            })
             .collect();
         worst.sort_by(|a, b| b.0.total_cmp(&a.0));
         for &(c, i) in worst.iter().take(8) {
-            eprintln!("bin z{} phi{}: obs {} exp {:.1} chi {c:.1}", i / PHI_RES, i % PHI_RES, observed[i], expected[i]);
+            eprintln!(
+                "bin z{} phi{}: obs {} exp {:.1} chi {c:.1}",
+                i / PHI_RES,
+                i % PHI_RES,
+                observed[i],
+                expected[i]
+            );
         }
     }
     (p, integral)
@@ -569,8 +608,14 @@ fn solid_angle_sampling_chi2() {
     let threshold = 1.0 - (1.0 - alpha).powf(1.0 / cases.len() as f64);
     for (i, (name, shape, reference)) in cases.iter().enumerate() {
         let (p, integral) = chi2_sampling(shape, reference, 100 + i as u64);
-        assert!((integral - 1.0).abs() < 1e-2, "{name}: pdf integrates to {integral}");
-        assert!(p > threshold, "{name}: chi-square p-value {p} < {threshold}");
+        assert!(
+            (integral - 1.0).abs() < 1e-2,
+            "{name}: pdf integrates to {integral}"
+        );
+        assert!(
+            p > threshold,
+            "{name}: chi-square p-value {p} < {threshold}"
+        );
     }
 }
 

@@ -187,8 +187,8 @@ impl Shape {
             return 0.0;
         };
         // Convert light sample weight to solid angle measure
-        let pdf = reference.p.distance_squared(isect.it.p)
-            / (isect.it.n.dot(-wi).abs() * self.area());
+        let pdf =
+            reference.p.distance_squared(isect.it.p) / (isect.it.n.dot(-wi).abs() * self.area());
         if pdf.is_finite() {
             pdf
         } else {

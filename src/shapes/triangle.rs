@@ -72,7 +72,7 @@ impl TriangleMesh {
     }
 
     /// Vertex indices of triangle `i`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn vertex_indices(&self, i: u32) -> [usize; 3] {
         let k = 3 * i as usize;
         [
@@ -83,7 +83,7 @@ impl TriangleMesh {
     }
 
     /// World-space vertices of triangle `i`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn vertices(&self, i: u32) -> [Vec3; 3] {
         let [a, b, c] = self.vertex_indices(i);
         [self.p[a], self.p[b], self.p[c]]
@@ -141,7 +141,7 @@ impl Triangle {
     }
 
     /// The watertight ray-triangle test; on a hit, `data` holds the barycentrics.
-    #[inline]
+    #[inline(always)]
     pub fn intersect_hit(&self, ray: &Ray) -> Option<Hit> {
         let p = self.mesh.vertices(self.index);
         let (t, b) = intersect_watertight(p, ray)?;
