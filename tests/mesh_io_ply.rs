@@ -490,6 +490,21 @@ fn huge_count_of_a_skipped_element() {
 }
 
 #[test]
+fn huge_count_of_an_element_without_properties_is_instant() {
+    let mut lines = with_vertex_count("3");
+    lines.insert(0, "element nothing 18446744073709551615".to_string());
+    let body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    let start = Instant::now();
+    assert_eq!(load(&ascii(&refs(&lines), body)).indices, vec![0, 1, 2]);
+    let values = triangle_values(V::U8(3), [0, 1, 2]);
+    assert_eq!(
+        load(&binary(&refs(&lines), Endian::Little, &values)).indices,
+        vec![0, 1, 2]
+    );
+    assert!(start.elapsed() < Duration::from_secs(1));
+}
+
+#[test]
 fn element_count_too_large_or_negative() {
     let lines = with_vertex_count("99999999999999999999999");
     load_err(
@@ -781,4 +796,21 @@ fn long_garbage_tokens_are_shortened_in_messages() {
     );
     let err = load_err(&bytes, &["expected a number"]);
     assert!(err.message.len() < 200, "{}", err.message);
+}
+
+#[test]
+fn checked_in_data_files() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mesh");
+    let ascii = read_ply(&dir.join("square_ascii.ply")).unwrap();
+    assert_eq!(ascii.positions, square_positions());
+    assert_eq!(ascii.indices, vec![0, 1, 2, 0, 1, 2, 3, 0, 2]);
+    assert_eq!(ascii.uvs.as_ref().unwrap()[2], Vec2::ONE);
+    for name in ["square_binary_le.ply", "square_binary_be.ply"] {
+        let mesh = read_ply(&dir.join(name)).unwrap();
+        assert_eq!(mesh.positions, square_positions(), "{name}");
+        assert_eq!(mesh.indices, ascii.indices, "{name}");
+        assert_eq!(mesh.normals.unwrap(), vec![Vec3::Z; 4], "{name}");
+    }
+    let obj = pbrt_rs::mesh_io::read_obj(&dir.join("quad.obj")).unwrap();
+    assert_eq!(obj.triangle_count(), 2);
 }

@@ -319,6 +319,10 @@ trait BodyReader {
 
     /// Reads past every instance of `element`.
     fn skip_element(&mut self, element: &Element) -> Result<(), String> {
+        // An element without properties takes no bytes, whatever its claimed count.
+        if element.properties.is_empty() {
+            return Ok(());
+        }
         for i in 0..element.count {
             for property in &element.properties {
                 match property.kind {
