@@ -319,23 +319,31 @@ trait BodyReader {
 
     /// Reads past every instance of `element`.
     fn skip_element(&mut self, element: &Element) -> Result<(), String> {
-        // An element without properties takes no bytes, whatever its claimed count.
-        if element.properties.is_empty() {
-            return Ok(());
-        }
-        for i in 0..element.count {
-            for property in &element.properties {
-                match property.kind {
-                    PropertyKind::Scalar(ty) => self.skip_values(ty, 1)?,
-                    PropertyKind::List { count, item } => {
-                        let n = read_list_count(self, count, element, i, property)?;
-                        self.skip_values(item, n)?;
-                    }
+        skip_element_values(self, element)
+    }
+}
+
+/// Reads past every instance of `element` value by value.
+fn skip_element_values<R: BodyReader + ?Sized>(
+    reader: &mut R,
+    element: &Element,
+) -> Result<(), String> {
+    // An element without properties takes no bytes, whatever its claimed count.
+    if element.properties.is_empty() {
+        return Ok(());
+    }
+    for i in 0..element.count {
+        for property in &element.properties {
+            match property.kind {
+                PropertyKind::Scalar(ty) => reader.skip_values(ty, 1)?,
+                PropertyKind::List { count, item } => {
+                    let n = read_list_count(reader, count, element, i, property)?;
+                    reader.skip_values(item, n)?;
                 }
             }
         }
-        Ok(())
     }
+    Ok(())
 }
 
 fn read_list_count<R: BodyReader + ?Sized>(
@@ -455,7 +463,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
 
     fn skip_element(&mut self, element: &Element) -> Result<(), String> {
         if !element.is_all_scalar() {
-            return skip_element_by_value(self, element);
+            return skip_element_values(self, element);
         }
         // Fixed-size instances: skip them all at once.
         let size = element.min_instance_bytes(Format::BinaryLittleEndian);
@@ -464,26 +472,6 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
             format!("{} \"{}\" elements", element.count, element.name)
         })
     }
-}
-
-/// The by-value walk of [`BodyReader::skip_element`], callable from an override.
-fn skip_element_by_value<R: BodyReader>(reader: &mut R, element: &Element) -> Result<(), String> {
-    struct ByValue<'r, R>(&'r mut R);
-    impl<R: BodyReader> BodyReader for ByValue<'_, R> {
-        fn location(&mut self) -> Location {
-            self.0.location()
-        }
-        fn read_value(&mut self, ty: ScalarType) -> Result<f64, String> {
-            self.0.read_value(ty)
-        }
-        fn read_integer(&mut self, ty: ScalarType) -> Result<i64, String> {
-            self.0.read_integer(ty)
-        }
-        fn skip_values(&mut self, ty: ScalarType, n: u64) -> Result<(), String> {
-            self.0.skip_values(ty, n)
-        }
-    }
-    ByValue(reader).skip_element(element)
 }
 
 struct AsciiReader<'a> {
