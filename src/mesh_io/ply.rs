@@ -392,22 +392,31 @@ macro_rules! read_binary {
 }
 
 impl<const BIG_ENDIAN: bool> BinaryReader<'_, BIG_ENDIAN> {
+    #[inline(always)]
     fn take<const N: usize>(&mut self, ty: ScalarType) -> Result<[u8; N], String> {
-        let chunk = self
+        match self
             .bytes
             .get(self.pos..)
             .and_then(|rest| rest.first_chunk::<N>())
-            .ok_or_else(|| {
-                format!(
-                    "byte offset {}: unexpected end of file reading {} value",
-                    self.pos,
-                    ty.with_article()
-                )
-            })?;
-        self.pos += N;
-        Ok(*chunk)
+        {
+            Some(chunk) => {
+                self.pos += N;
+                Ok(*chunk)
+            }
+            None => Err(self.end_of_file(ty)),
+        }
     }
 
+    #[cold]
+    fn end_of_file(&self, ty: ScalarType) -> String {
+        format!(
+            "byte offset {}: unexpected end of file reading {} value",
+            self.pos,
+            ty.with_article()
+        )
+    }
+
+    #[inline]
     fn advance(&mut self, n: u64, what: impl FnOnce() -> String) -> Result<(), String> {
         let remaining = (self.bytes.len() - self.pos) as u64;
         if n > remaining {
@@ -427,6 +436,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
         Location::Byte(self.pos)
     }
 
+    #[inline]
     fn read_value(&mut self, ty: ScalarType) -> Result<f64, String> {
         Ok(match ty {
             ScalarType::I8 => f64::from(read_binary!(self, i8, ty)),
@@ -440,6 +450,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
         })
     }
 
+    #[inline]
     fn read_integer(&mut self, ty: ScalarType) -> Result<i64, String> {
         Ok(match ty {
             ScalarType::I8 => i64::from(read_binary!(self, i8, ty)),
@@ -456,6 +467,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
         })
     }
 
+    #[inline]
     fn skip_values(&mut self, ty: ScalarType, n: u64) -> Result<(), String> {
         let bytes = n.saturating_mul(ty.size() as u64);
         self.advance(bytes, || format!("{n} {} values", ty.name()))
@@ -492,6 +504,7 @@ impl<'a> AsciiReader<'a> {
         }
     }
 
+    #[inline]
     fn next_token(&mut self, ty: ScalarType) -> Result<&'a [u8], String> {
         self.skip_whitespace();
         if self.pos >= self.bytes.len() {
