@@ -899,3 +899,35 @@ impl<'h> Plan<'h> {
         usize::try_from(face.count.min(body_len / per_triangle.max(1))).unwrap_or(0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parse_integer_handles_signs_and_overflow() {
+        assert_eq!(parse_integer(b"0"), Some(0));
+        assert_eq!(parse_integer(b"+42"), Some(42));
+        assert_eq!(parse_integer(b"-7"), Some(-7));
+        assert_eq!(parse_integer(b"9223372036854775807"), Some(i64::MAX));
+        assert_eq!(parse_integer(b"9223372036854775808"), None);
+        for bad in [&b""[..], b"-", b"+", b"1.0", b"1e3", b"12a", b"--1"] {
+            assert_eq!(parse_integer(bad), None, "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn shown_quotes_and_shortens() {
+        assert_eq!(shown(b"abc"), "\"abc\"");
+        assert_eq!(shown(b"a\"b\n"), "\"a\\\"b\\n\"");
+        let long = shown(&[b'x'; 100]);
+        assert!(long.ends_with("\"...") && long.len() == 45, "{long}");
+    }
+
+    #[test]
+    fn articles_in_type_names() {
+        assert_eq!(ScalarType::I32.with_article(), "an int");
+        assert_eq!(ScalarType::U8.with_article(), "a uchar");
+        assert_eq!(ScalarType::F64.with_article(), "a double");
+    }
+}
