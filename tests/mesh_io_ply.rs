@@ -505,6 +505,16 @@ fn huge_count_of_an_element_without_properties_is_instant() {
 }
 
 #[test]
+fn a_header_of_many_elements_is_parsed_in_linear_time() {
+    let mut text = String::from("ply\nformat binary_little_endian 1.0\n");
+    for i in 0..200_000 {
+        text.push_str(&format!("element e{i} 0\n"));
+    }
+    text.push_str("end_header\n");
+    load_err(text.as_bytes(), &["no \"vertex\" and \"face\" elements"]);
+}
+
+#[test]
 fn element_count_too_large_or_negative() {
     let lines = with_vertex_count("99999999999999999999999");
     load_err(

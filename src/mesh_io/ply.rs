@@ -187,6 +187,8 @@ fn shown(text: &[u8]) -> String {
 fn parse_header(bytes: &[u8]) -> Result<Header, String> {
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
+    // Element names seen so far (a set, so a header of many elements stays linear).
+    let mut element_names = std::collections::HashSet::new();
     let mut pos = 0;
     let mut line_no = 0;
     loop {
@@ -251,7 +253,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                         .parse::<u64>()
                         .map_err(|_| bad("element count is not a whole number"))?
                 };
-                if elements.iter().any(|e| e.name == name) {
+                if !element_names.insert(name) {
                     return Err(bad("element declared twice"));
                 }
                 elements.push(Element {
