@@ -187,6 +187,8 @@ fn shown(text: &[u8]) -> String {
 fn parse_header(bytes: &[u8]) -> Result<Header, String> {
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
+    // Element names seen so far (a set, so a header of many elements stays linear).
+    let mut element_names = std::collections::HashSet::new();
     let mut pos = 0;
     let mut line_no = 0;
     loop {
@@ -251,7 +253,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                         .parse::<u64>()
                         .map_err(|_| bad("element count is not a whole number"))?
                 };
-                if elements.iter().any(|e| e.name == name) {
+                if !element_names.insert(name) {
                     return Err(bad("element declared twice"));
                 }
                 elements.push(Element {
@@ -319,19 +321,31 @@ trait BodyReader {
 
     /// Reads past every instance of `element`.
     fn skip_element(&mut self, element: &Element) -> Result<(), String> {
-        for i in 0..element.count {
-            for property in &element.properties {
-                match property.kind {
-                    PropertyKind::Scalar(ty) => self.skip_values(ty, 1)?,
-                    PropertyKind::List { count, item } => {
-                        let n = read_list_count(self, count, element, i, property)?;
-                        self.skip_values(item, n)?;
-                    }
+        skip_element_values(self, element)
+    }
+}
+
+/// Reads past every instance of `element` value by value.
+fn skip_element_values<R: BodyReader + ?Sized>(
+    reader: &mut R,
+    element: &Element,
+) -> Result<(), String> {
+    // An element without properties takes no bytes, whatever its claimed count.
+    if element.properties.is_empty() {
+        return Ok(());
+    }
+    for i in 0..element.count {
+        for property in &element.properties {
+            match property.kind {
+                PropertyKind::Scalar(ty) => reader.skip_values(ty, 1)?,
+                PropertyKind::List { count, item } => {
+                    let n = read_list_count(reader, count, element, i, property)?;
+                    reader.skip_values(item, n)?;
                 }
             }
         }
-        Ok(())
     }
+    Ok(())
 }
 
 fn read_list_count<R: BodyReader + ?Sized>(
@@ -380,22 +394,31 @@ macro_rules! read_binary {
 }
 
 impl<const BIG_ENDIAN: bool> BinaryReader<'_, BIG_ENDIAN> {
+    #[inline(always)]
     fn take<const N: usize>(&mut self, ty: ScalarType) -> Result<[u8; N], String> {
-        let chunk = self
+        match self
             .bytes
             .get(self.pos..)
             .and_then(|rest| rest.first_chunk::<N>())
-            .ok_or_else(|| {
-                format!(
-                    "byte offset {}: unexpected end of file reading {} value",
-                    self.pos,
-                    ty.with_article()
-                )
-            })?;
-        self.pos += N;
-        Ok(*chunk)
+        {
+            Some(chunk) => {
+                self.pos += N;
+                Ok(*chunk)
+            }
+            None => Err(self.end_of_file(ty)),
+        }
     }
 
+    #[cold]
+    fn end_of_file(&self, ty: ScalarType) -> String {
+        format!(
+            "byte offset {}: unexpected end of file reading {} value",
+            self.pos,
+            ty.with_article()
+        )
+    }
+
+    #[inline]
     fn advance(&mut self, n: u64, what: impl FnOnce() -> String) -> Result<(), String> {
         let remaining = (self.bytes.len() - self.pos) as u64;
         if n > remaining {
@@ -415,6 +438,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
         Location::Byte(self.pos)
     }
 
+    #[inline]
     fn read_value(&mut self, ty: ScalarType) -> Result<f64, String> {
         Ok(match ty {
             ScalarType::I8 => f64::from(read_binary!(self, i8, ty)),
@@ -428,6 +452,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
         })
     }
 
+    #[inline]
     fn read_integer(&mut self, ty: ScalarType) -> Result<i64, String> {
         Ok(match ty {
             ScalarType::I8 => i64::from(read_binary!(self, i8, ty)),
@@ -444,6 +469,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
         })
     }
 
+    #[inline]
     fn skip_values(&mut self, ty: ScalarType, n: u64) -> Result<(), String> {
         let bytes = n.saturating_mul(ty.size() as u64);
         self.advance(bytes, || format!("{n} {} values", ty.name()))
@@ -451,7 +477,7 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
 
     fn skip_element(&mut self, element: &Element) -> Result<(), String> {
         if !element.is_all_scalar() {
-            return skip_element_by_value(self, element);
+            return skip_element_values(self, element);
         }
         // Fixed-size instances: skip them all at once.
         let size = element.min_instance_bytes(Format::BinaryLittleEndian);
@@ -460,26 +486,6 @@ impl<const BIG_ENDIAN: bool> BodyReader for BinaryReader<'_, BIG_ENDIAN> {
             format!("{} \"{}\" elements", element.count, element.name)
         })
     }
-}
-
-/// The by-value walk of [`BodyReader::skip_element`], callable from an override.
-fn skip_element_by_value<R: BodyReader>(reader: &mut R, element: &Element) -> Result<(), String> {
-    struct ByValue<'r, R>(&'r mut R);
-    impl<R: BodyReader> BodyReader for ByValue<'_, R> {
-        fn location(&mut self) -> Location {
-            self.0.location()
-        }
-        fn read_value(&mut self, ty: ScalarType) -> Result<f64, String> {
-            self.0.read_value(ty)
-        }
-        fn read_integer(&mut self, ty: ScalarType) -> Result<i64, String> {
-            self.0.read_integer(ty)
-        }
-        fn skip_values(&mut self, ty: ScalarType, n: u64) -> Result<(), String> {
-            self.0.skip_values(ty, n)
-        }
-    }
-    ByValue(reader).skip_element(element)
 }
 
 struct AsciiReader<'a> {
@@ -500,6 +506,7 @@ impl<'a> AsciiReader<'a> {
         }
     }
 
+    #[inline]
     fn next_token(&mut self, ty: ScalarType) -> Result<&'a [u8], String> {
         self.skip_whitespace();
         if self.pos >= self.bytes.len() {
@@ -892,5 +899,37 @@ impl<'h> Plan<'h> {
         };
         let body_len = self.header.body_len as u64;
         usize::try_from(face.count.min(body_len / per_triangle.max(1))).unwrap_or(0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parse_integer_handles_signs_and_overflow() {
+        assert_eq!(parse_integer(b"0"), Some(0));
+        assert_eq!(parse_integer(b"+42"), Some(42));
+        assert_eq!(parse_integer(b"-7"), Some(-7));
+        assert_eq!(parse_integer(b"9223372036854775807"), Some(i64::MAX));
+        assert_eq!(parse_integer(b"9223372036854775808"), None);
+        for bad in [&b""[..], b"-", b"+", b"1.0", b"1e3", b"12a", b"--1"] {
+            assert_eq!(parse_integer(bad), None, "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn shown_quotes_and_shortens() {
+        assert_eq!(shown(b"abc"), "\"abc\"");
+        assert_eq!(shown(b"a\"b\n"), "\"a\\\"b\\n\"");
+        let long = shown(&[b'x'; 100]);
+        assert!(long.ends_with("\"...") && long.len() == 45, "{long}");
+    }
+
+    #[test]
+    fn articles_in_type_names() {
+        assert_eq!(ScalarType::I32.with_article(), "an int");
+        assert_eq!(ScalarType::U8.with_article(), "a uchar");
+        assert_eq!(ScalarType::F64.with_article(), "a double");
     }
 }
