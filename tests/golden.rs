@@ -30,12 +30,39 @@ struct Render {
 }
 
 fn render(scene: &str) -> Render {
-    let options = Options { variance: true, outfile: Some("unused.exr".into()), ..Default::default() };
+    render_spp(scene, None)
+}
+
+fn render_spp(scene: &str, spp: Option<u32>) -> Render {
+    let options = Options { variance: true, spp, outfile: Some("unused.exr".into()), ..Default::default() };
     let (mut setup, _) = api::load_scene(&repo(scene), options).unwrap_or_else(|d| {
         panic!("{scene}: {}", d.iter().map(|d| d.to_string()).collect::<Vec<_>>().join("\n"))
     });
     let stats = integrator::render(&mut setup, &Progress::default());
-    Render { image: setup.film.image(), variance: setup.film.variance_image(), stats }
+    // Per-sample variance: the variance of the pixel mean times its sample count
+    let mut variance = setup.film.variance_image();
+    let counts = setup.film.sample_count_image();
+    for (v, n) in variance.pixels.iter_mut().zip(&counts.pixels) {
+        for c in 0..3 {
+            v[c] *= n[c];
+        }
+    }
+    Render { image: setup.film.image(), variance, stats }
+}
+
+/// The per-sample variance of a scene's pixels, estimated by pbrt-rs at 256 spp and stored in
+/// golden/pbrt-rs (regenerated only with `PBRT_RS_BLESS=1`). It sets the noise scale of the
+/// z-test; the expected values come from pbrt-v3's references.
+fn reference_variance(scene: &str, name: &str) -> Image {
+    let path = repo(&format!("golden/pbrt-rs/{name}_variance.exr"));
+    if std::env::var_os("PBRT_RS_BLESS").is_some() {
+        let r = render_spp(scene, Some(256));
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        imageio::write_image(&path, &r.variance).unwrap();
+        eprintln!("blessed {}", path.display());
+    }
+    imageio::read_image(&path)
+        .unwrap_or_else(|e| panic!("{e}: run the golden tests once with PBRT_RS_BLESS=1 to create it"))
 }
 
 fn golden(name: &str) -> Image {
@@ -87,10 +114,9 @@ fn check_deterministic(scene: &str, reference: &str) {
     }
 }
 
-/// Per-pixel z-scores of `ours` against a high-sample reference, using the render's variance
-/// estimate (plus the reference's own, `ref_var_scale` times smaller). Pixels whose variance is
-/// 0 must match to 1e-3 relative.
-fn z_test(ours: &Image, variance: &Image, reference: &Image, ref_var_scale: f32) -> (f64, Image) {
+/// Per-pixel z-scores of `ours` (at `spp` samples) against a 1024-spp reference, given the
+/// per-sample variance of each pixel. Pixels whose variance is 0 must match to 1e-3 relative.
+fn z_test(ours: &Image, sample_variance: &Image, reference: &Image, spp: u32) -> (f64, Image) {
     let n = ours.pixels.len();
     // Sidak-corrected two-sided level for alpha = 0.01 over all pixels
     let alpha_pixel = 1.0 - (1.0 - 0.01f64).powf(1.0 / n as f64);
@@ -101,7 +127,7 @@ fn z_test(ours: &Image, variance: &Image, reference: &Image, ref_var_scale: f32)
         let mut pass = true;
         for c in 0..3 {
             let (a, b) = (ours.pixels[i][c], reference.pixels[i][c]);
-            let var = variance.pixels[i][c] * (1.0 + ref_var_scale);
+            let var = sample_variance.pixels[i][c] * (1.0 / spp as f32 + 1.0 / 1024.0);
             let z = if var > 0.0 { (a - b).abs() / var.sqrt() } else { 0.0 };
             z_img.pixels[i][c] = z;
             let ok = if var > 0.0 { z <= z_crit } else { (a - b).abs() <= 1e-3 * a.abs().max(b.abs()) + 1e-4 };
@@ -147,7 +173,13 @@ fn erfc(x: f64) -> f64 {
 /// Blocks whose mean differs from the reference by more than the noise allows: the block mean's
 /// standard error comes from the per-pixel variance; a small absolute floor covers blocks with
 /// no variance.
-fn biased_blocks(ours: &Image, variance: &Image, reference: &Image, block: usize) -> Vec<(usize, usize, f64)> {
+fn biased_blocks(
+    ours: &Image,
+    sample_variance: &Image,
+    reference: &Image,
+    spp: u32,
+    block: usize,
+) -> Vec<(usize, usize, f64)> {
     let bw = ours.width / block;
     let bh = ours.height / block;
     let n_blocks = (bw * bh).max(1);
@@ -163,15 +195,14 @@ fn biased_blocks(ours: &Image, variance: &Image, reference: &Image, block: usize
                     for c in 0..3 {
                         a += ours.pixels[i][c] as f64;
                         b += reference.pixels[i][c] as f64;
-                        v += variance.pixels[i][c] as f64;
+                        v += sample_variance.pixels[i][c] as f64 * (1.0 / spp as f64 + 1.0 / 1024.0);
                     }
                 }
             }
             let m = (block * block * 3) as f64;
             let (a, b) = (a / m, b / m);
-            // Neighbouring pixels share samples through the filter; allow for that correlation
-            // by treating the block as if its variance were that of 16 independent pixels.
-            let se = (v / m / 16.0).sqrt();
+            // Standard error of the block mean, as if the pixels were independent
+            let se = (v / (m * m) * 3.0).sqrt();
             let tol = z_crit * se + 1e-3 * b.abs() + 1e-5;
             if (a - b).abs() > tol {
                 out.push((bx * block, by * block, (a - b) / b.abs().max(1e-6)));
@@ -184,6 +215,7 @@ fn biased_blocks(ours: &Image, variance: &Image, reference: &Image, block: usize
 /// Accuracy against pbrt-v3 at the same sample count, for a noisy scene.
 fn check_noisy(scene: &str, pbrt_same_spp: &str, reference: &str, spp: u32) {
     let r = render(scene);
+    let sample_variance = reference_variance(scene, &reference.replace(".exr", "").replace('/', "_"));
     assert_finite(scene, &r);
     let reference_img = golden(reference);
     let pbrt = golden(pbrt_same_spp);
@@ -196,11 +228,11 @@ fn check_noisy(scene: &str, pbrt_same_spp: &str, reference: &str, spp: u32) {
     if (ours.mean_ratio - 1.0).abs() > 0.01 {
         problems.push(format!("mean ratio {:.4} to the reference", ours.mean_ratio));
     }
-    let (frac, z_img) = z_test(&r.image, &r.variance, &reference_img, spp as f32 / 1024.0);
+    let (frac, z_img) = z_test(&r.image, &sample_variance, &reference_img, spp);
     if frac < 0.995 {
         problems.push(format!("only {:.3}% of pixels pass the z-test", frac * 100.0));
     }
-    let blocks = biased_blocks(&r.image, &r.variance, &reference_img, 8);
+    let blocks = biased_blocks(&r.image, &sample_variance, &reference_img, spp, 8);
     if !blocks.is_empty() {
         problems.push(format!("{} biased 8x8 blocks, first {:?}", blocks.len(), blocks[0]));
     }
