@@ -81,7 +81,17 @@ fn read_obj_from_disk_and_missing_file() {
 #[test]
 fn bad_obj_files_are_errors() {
     let err = load_err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
-    assert!(err.message.contains("out of bounds"), "{err}");
+    assert_eq!(
+        err.message,
+        "line 4: position index 9 is out of range (3 \"v\" lines in the file)"
+    );
+    let err = load_err(b"v 0 0 0\nf -2 1 1\nv 1 0 0\n");
+    assert!(
+        err.message.starts_with("line 2: position index -2"),
+        "{err}"
+    );
+    let err = load_err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n");
+    assert!(err.message.starts_with("line 4: position index 0"), "{err}");
     let err = load_err(b"v 0 zero 0\n");
     assert!(err.message.contains("position parse error"), "{err}");
     let err = load_err(b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n");
@@ -89,8 +99,24 @@ fn bad_obj_files_are_errors() {
         err.message.contains("vertex 2 has a non-finite position"),
         "{err}"
     );
-    let err = load_err(b"v 0 0 0\nf 1 x 3\n");
+    let err = load_err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 x 3\n");
     assert!(err.message.starts_with("invalid OBJ file"), "{err}");
+}
+
+/// Found by fuzzing: tobj overflowed computing `vt * 2` for a relative texture coordinate
+/// index reaching before the first `vt` line.
+#[test]
+fn fuzz_regression_relative_texcoord_index_before_start() {
+    let err = load_err(
+        b"v 0 0 0\nv 1 0 0\nv 1 1 0 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\n\
+          f 1/-11 1\nvn 0 0 1\nf 1/1 4/ 01\n",
+    );
+    assert_eq!(
+        err.message,
+        "line 9: texture coordinate index -11 is out of range (4 \"vt\" lines before it)"
+    );
+    let err = load_err(b"v 0 0 0\nvn 0 0 1\nf 1//-9223372036854775808 1 1\n");
+    assert!(err.message.starts_with("line 3: normal index"), "{err}");
 }
 
 #[test]

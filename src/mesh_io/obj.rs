@@ -28,6 +28,7 @@ pub fn read_obj(path: &Path) -> Result<MeshData, MeshError> {
 /// As [`read_obj`].
 pub fn read_obj_bytes(bytes: &[u8], path_for_messages: &Path) -> Result<MeshData, MeshError> {
     let error = |message: String| MeshError::new(path_for_messages, message);
+    check_face_indices(bytes).map_err(error)?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -43,6 +44,72 @@ pub fn read_obj_bytes(bytes: &[u8], path_for_messages: &Path) -> Result<MeshData
     .map_err(|_| error("the OBJ parser failed on this file".to_string()))?;
     let (models, _materials) = loaded.map_err(|err| error(format!("invalid OBJ file: {err}")))?;
     merge_models(&models).map_err(error)
+}
+
+/// Checks every `f` and `l` index against the `v`, `vt` and `vn` counts, so that tobj (which
+/// does unchecked arithmetic on out-of-range relative indices) only sees valid references and
+/// errors can name the line. Positive indices may refer to data anywhere in the file, negative
+/// (relative) ones only to data before them.
+fn check_face_indices(bytes: &[u8]) -> Result<(), String> {
+    const KINDS: [&str; 3] = ["v", "vt", "vn"];
+    let lines = || {
+        bytes
+            .split(|&b| b == b'\n')
+            .map(|line| std::str::from_utf8(line).ok())
+    };
+    let mut totals = [0i128; 3];
+    for line in lines().flatten() {
+        if let Some(k) = line
+            .split_whitespace()
+            .next()
+            .and_then(|w| KINDS.iter().position(|&kind| kind == w))
+        {
+            totals[k] += 1;
+        }
+    }
+    let mut seen = [0i128; 3];
+    for (line_index, line) in lines().enumerate() {
+        // tobj itself rejects lines that are not UTF-8.
+        let Some(line) = line else { continue };
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some(word) if KINDS.contains(&word) => {
+                if let Some(k) = KINDS.iter().position(|&kind| kind == word) {
+                    seen[k] += 1;
+                }
+            }
+            Some("f" | "l") => {
+                for word in words {
+                    for (k, part) in word.split('/').take(3).enumerate() {
+                        let Ok(index) = part.parse::<i128>() else {
+                            continue; // empty (`1//3`) or malformed: tobj reports the latter
+                        };
+                        let valid = match index {
+                            0 => false,
+                            i if i > 0 => i <= totals[k],
+                            i => -i <= seen[k],
+                        };
+                        if !valid {
+                            return Err(format!(
+                                "line {}: {} index {index} is out of range ({} \"{}\" lines {})",
+                                line_index + 1,
+                                ["position", "texture coordinate", "normal"][k],
+                                if index < 0 { seen[k] } else { totals[k] },
+                                KINDS[k],
+                                if index < 0 {
+                                    "before it"
+                                } else {
+                                    "in the file"
+                                },
+                            ));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 fn merge_models(models: &[tobj::Model]) -> Result<MeshData, String> {
