@@ -3,14 +3,17 @@
 //! own sampler seeded by the tile index, merged into the film in tile order so the image does
 //! not depend on the number of threads.
 
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use glam::IVec2;
 use rayon::prelude::*;
 
 use crate::bvh::NO_MATERIAL;
 use crate::bxdf::{Bsdf, BxdfType, TransportMode};
-use crate::film::{Bounds2i, FilmTile};
+use crate::film::{Bounds2i, Film, FilmTile};
 use crate::geometry::Ray;
 use crate::interaction::SurfaceInteraction;
 use crate::lights::Light;
@@ -82,25 +85,74 @@ pub fn tiles(bounds: Bounds2i) -> Vec<Bounds2i> {
 
 /// Renders the setup's scene into its film.
 pub fn render(setup: &mut RenderSetup, progress: &Progress) -> RenderStats {
+    render_with_partial(setup, progress, Duration::MAX, &mut |_| {})
+}
+
+/// Renders the setup's scene into its film, calling `write` with the film at most every `every`
+/// while tiles finish (pbrt-v4's `--write-partial-images`).
+///
+/// Tiles are merged in tile order as soon as all earlier tiles are done, so the film's sums,
+/// and the image, do not depend on the number of threads.
+pub fn render_with_partial(
+    setup: &mut RenderSetup,
+    progress: &Progress,
+    every: Duration,
+    write: &mut (dyn FnMut(&Film) + Send),
+) -> RenderStats {
     let sample_bounds = setup.film.sample_bounds();
     let tiles = tiles(sample_bounds);
     progress.tiles_total.store(tiles.len(), Ordering::Relaxed);
-    let whitted = Whitted { setup };
-    let results: Vec<(FilmTile, RenderStats)> = tiles
-        .par_iter()
-        .enumerate()
-        .map(|(i, tile)| {
-            let r = whitted.render_tile(i as u64, *tile, &progress.cancel);
+    // Tiles are made from a copy of the film (only its settings are read); the film itself
+    // moves into the merger.
+    let template = setup.film.clone();
+    let film = std::mem::replace(&mut setup.film, template);
+    let merger = Mutex::new(Merger {
+        film,
+        pending: BTreeMap::new(),
+        next: 0,
+        stats: RenderStats::default(),
+        last_write: Instant::now(),
+        every,
+        write,
+    });
+    {
+        let whitted = Whitted { setup };
+        tiles.par_iter().enumerate().for_each(|(i, tile)| {
+            let (film_tile, stats) = whitted.render_tile(i as u64, *tile, &progress.cancel);
             progress.tiles_done.fetch_add(1, Ordering::Relaxed);
-            r
-        })
-        .collect();
-    let mut stats = RenderStats::default();
-    for (tile, s) in results {
-        setup.film.merge_tile(tile);
-        stats.add(&s);
+            merger.lock().unwrap_or_else(std::sync::PoisonError::into_inner).add(i, film_tile, stats);
+        });
     }
-    stats
+    let merger = merger.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    debug_assert!(merger.pending.is_empty());
+    setup.film = merger.film;
+    merger.stats
+}
+
+/// Merges finished tiles into the film in tile order.
+struct Merger<'w> {
+    film: Film,
+    pending: BTreeMap<usize, (FilmTile, RenderStats)>,
+    next: usize,
+    stats: RenderStats,
+    last_write: Instant,
+    every: Duration,
+    write: &'w mut (dyn FnMut(&Film) + Send),
+}
+
+impl Merger<'_> {
+    fn add(&mut self, index: usize, tile: FilmTile, stats: RenderStats) {
+        self.pending.insert(index, (tile, stats));
+        while let Some((tile, stats)) = self.pending.remove(&self.next) {
+            self.film.merge_tile(tile);
+            self.stats.add(&stats);
+            self.next += 1;
+        }
+        if self.last_write.elapsed() >= self.every {
+            (self.write)(&self.film);
+            self.last_write = Instant::now();
+        }
+    }
 }
 
 struct Whitted<'a> {
