@@ -120,10 +120,15 @@ pub fn render_with_partial(
         tiles.par_iter().enumerate().for_each(|(i, tile)| {
             let (film_tile, stats) = whitted.render_tile(i as u64, *tile, &progress.cancel);
             progress.tiles_done.fetch_add(1, Ordering::Relaxed);
-            merger.lock().unwrap_or_else(std::sync::PoisonError::into_inner).add(i, film_tile, stats);
+            merger
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .add(i, film_tile, stats);
         });
     }
-    let merger = merger.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let merger = merger
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     debug_assert!(merger.pending.is_empty());
     setup.film = merger.film;
     merger.stats

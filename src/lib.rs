@@ -5,6 +5,7 @@
 //! (shapes in a BVH, lights, camera, sampler, film); [`integrator`] renders it.
 
 pub mod api;
+pub mod bench;
 pub mod bvh;
 pub mod bxdf;
 pub mod camera;

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use clap::Parser;
 use pbrt_rs::api::{self, Options};
 use pbrt_rs::integrator::{self, Progress, RenderStats};
-use pbrt_rs::{imageio, imgdiff};
+use pbrt_rs::{bench, imageio, imgdiff};
 
 /// Renders pbrt-v3 scene files with pbrt-v3's Whitted integrator.
 #[derive(Parser, Debug)]
@@ -62,10 +62,37 @@ struct ImgdiffCli {
     diff: Option<PathBuf>,
 }
 
+/// `pbrt-rs bench SCENE --ref REF.exr`: renders at several sample counts and prints time
+/// against error, with pbrt-v3's points from its manifest.
+#[derive(Parser, Debug)]
+#[command(name = "pbrt-rs bench")]
+struct BenchCli {
+    scene: PathBuf,
+    /// High-sample reference image.
+    #[arg(long = "ref")]
+    reference: PathBuf,
+    /// Sample counts to render, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,4,16,64")]
+    spp: Vec<u32>,
+    /// pbrt-v3's MANIFEST.tsv, for its points on the same scene.
+    #[arg(long)]
+    manifest: Option<PathBuf>,
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    #[arg(long)]
+    nthreads: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    if args.get(1).map(String::as_str) == Some("imgdiff") {
-        return imgdiff_main(ImgdiffCli::parse_from(args.iter().skip(1)));
+    match args.get(1).map(String::as_str) {
+        Some("imgdiff") => return imgdiff_main(ImgdiffCli::parse_from(args.iter().skip(1))),
+        Some("bench") => return bench_main(BenchCli::parse_from(args.iter().skip(1))),
+        _ => {}
     }
     let cli = Cli::parse();
     if cli.cat {
@@ -121,6 +148,40 @@ fn imgdiff_main(cli: ImgdiffCli) -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+fn bench_main(cli: BenchCli) -> ExitCode {
+    if let Some(n) = cli.nthreads {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global();
+    }
+    let result = (|| -> Result<(), String> {
+        let reference = imageio::read_image(&cli.reference)
+            .map_err(|e| format!("{}: {e}", cli.reference.display()))?;
+        let mut points = bench::run(&cli.scene, &reference, &cli.spp, cli.seed)?;
+        if let Some(m) = &cli.manifest {
+            points.extend(bench::pbrt_v3_points(m, &cli.scene, &reference)?);
+        }
+        print!("{}", bench::table(&points));
+        let write = |p: &Path, text: String| {
+            std::fs::write(p, text).map_err(|e| format!("{}: {e}", p.display()))
+        };
+        if let Some(p) = &cli.csv {
+            write(p, bench::csv(&points))?;
+        }
+        if let Some(p) = &cli.svg {
+            write(p, bench::svg(&points, &cli.scene.display().to_string()))?;
+        }
+        Ok(())
+    })();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn render_main(cli: Cli) -> ExitCode {
