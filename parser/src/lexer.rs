@@ -73,8 +73,96 @@ fn string_run(i: &str) -> PResult<'_, &str> {
     take_till(|c| c == '"' || c == '\\' || c == '\n').parse(i)
 }
 
+/// Exact powers of ten in `f64` (5^22 < 2^53).
+const POW10_F64: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Clinger's fast path for plain decimals like `-0.0460751` or `12.5e3`.
+///
+/// When the digits form an integer below 2^53 and the decimal exponent is within +-22, one
+/// correctly rounded `f64` multiply or divide of two exact values gives the `f64` nearest the
+/// decimal. Rounding that to `f32` is then correct unless the `f64` result sits exactly on a
+/// midpoint between two `f32`s (only then can a second rounding differ from rounding the exact
+/// value), so that case, and everything else, returns `None` for the general parser.
+fn fast_f32(w: &[u8]) -> Option<f32> {
+    let (neg, mut i) = match w.first()? {
+        b'-' => (true, 1),
+        b'+' => (false, 1),
+        _ => (false, 0),
+    };
+    let mut mantissa: u64 = 0;
+    let mut exp10: i32 = 0;
+    let mut any = false;
+    let mut digit = |mantissa: &mut u64, c: u8| -> Option<()> {
+        *mantissa = mantissa.checked_mul(10)?.checked_add(u64::from(c - b'0'))?;
+        Some(())
+    };
+    while let Some(&c) = w.get(i).filter(|c| c.is_ascii_digit()) {
+        any = true;
+        digit(&mut mantissa, c)?;
+        i += 1;
+    }
+    if w.get(i) == Some(&b'.') {
+        i += 1;
+        while let Some(&c) = w.get(i).filter(|c| c.is_ascii_digit()) {
+            any = true;
+            digit(&mut mantissa, c)?;
+            exp10 -= 1;
+            i += 1;
+        }
+    }
+    if !any {
+        return None;
+    }
+    if matches!(w.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        let (eneg, start) = match w.get(i) {
+            Some(b'-') => (true, i + 1),
+            Some(b'+') => (false, i + 1),
+            _ => (false, i),
+        };
+        i = start;
+        let mut e: i32 = 0;
+        while let Some(&c) = w.get(i).filter(|c| c.is_ascii_digit()) {
+            e = e.checked_mul(10)?.checked_add(i32::from(c - b'0'))?;
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        exp10 = exp10.checked_add(if eneg { -e } else { e })?;
+    }
+    if i != w.len() || mantissa >= 1 << 53 {
+        return None;
+    }
+    let m = mantissa as f64;
+    let v = if mantissa == 0 {
+        0.0
+    } else if (0..=22).contains(&exp10) {
+        m * POW10_F64[exp10 as usize]
+    } else if (-22..0).contains(&exp10) {
+        m / POW10_F64[(-exp10) as usize]
+    } else {
+        return None;
+    };
+    // An f64 exactly halfway between two f32s: the low 29 mantissa bits are 1 followed by zeros
+    if v.to_bits() & ((1 << 29) - 1) == 1 << 28 {
+        return None;
+    }
+    let v = v as f32;
+    if !v.is_finite() {
+        return None;
+    }
+    Some(if neg { -v } else { v })
+}
+
 /// Parses a whole word as an `f32`; `None` if it is not a number.
 pub(crate) fn parse_f32(w: &str) -> Option<f32> {
+    if let Some(v) = fast_f32(w.as_bytes()) {
+        return Some(v);
+    }
     // Fast path: with only digits, signs, '.' and 'e', std's parser accepts
     // exactly what nom's recognize_float does (no "inf"/"nan").
     if w.bytes()
@@ -91,6 +179,15 @@ pub(crate) fn parse_f32(w: &str) -> Option<f32> {
 /// Parses a whole word as an integer. Like pbrt-v3, a non-integral number
 /// is truncated toward zero (and, beyond pbrt, saturated to the i32 range).
 pub(crate) fn parse_i32(w: &str) -> Option<i32> {
+    // Fast path: plain decimal digits with an optional minus sign
+    let b = w.as_bytes();
+    let digits = b.strip_prefix(b"-").unwrap_or(b);
+    if !digits.is_empty() && digits.len() <= 9 && digits.iter().all(u8::is_ascii_digit) {
+        let v = digits
+            .iter()
+            .fold(0i32, |acc, &c| acc * 10 + i32::from(c - b'0'));
+        return Some(if digits.len() < b.len() { -v } else { v });
+    }
     if let Ok(("", v)) = nom::character::complete::i32::<&str, ()>(w) {
         return Some(v);
     }
@@ -151,6 +248,49 @@ impl Lexer {
 
     pub fn restore(&mut self, pos: usize) {
         self.pos = pos;
+    }
+
+    /// Fast path for the inside of a bracketed numeric list: parses plain numbers separated by
+    /// whitespace, without building tokens, into `floats` (or `ints` when given). Returns true
+    /// when it consumed the closing `]`; otherwise it stops before the first thing it does not
+    /// handle (a comment, a string, a malformed number, end of file), which the general token
+    /// loop then reads.
+    pub fn scan_numbers(&mut self, floats: &mut Vec<f32>, mut ints: Option<&mut Vec<i32>>) -> bool {
+        let text = self.src.text.as_str();
+        let bytes = text.as_bytes();
+        let mut i = self.pos;
+        loop {
+            while i < bytes.len() && matches!(bytes[i], b' ' | b'\n' | b'\t' | b'\r') {
+                i += 1;
+            }
+            if i >= bytes.len() {
+                break;
+            }
+            if bytes[i] == b']' {
+                self.pos = i + 1;
+                return true;
+            }
+            let start = i;
+            while i < bytes.len()
+                && !matches!(
+                    bytes[i],
+                    b' ' | b'\n' | b'\t' | b'\r' | b'"' | b'[' | b']' | b'#'
+                )
+            {
+                i += 1;
+            }
+            let w = &text[start..i];
+            let ok = match ints.as_deref_mut() {
+                Some(v) => parse_i32(w).map(|x| v.push(x)).is_some(),
+                None => parse_f32(w).map(|x| floats.push(x)).is_some(),
+            };
+            if !ok {
+                i = start;
+                break;
+            }
+        }
+        self.pos = i;
+        false
     }
 
     /// Offset just past the last byte.
@@ -297,6 +437,63 @@ pub(crate) fn parse_number_file(text: &str) -> Option<Vec<f32>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_float_path_is_correctly_rounded() {
+        // Every accepted input must equal std's correctly rounded parse.
+        let cases = [
+            "0",
+            "-0",
+            "1",
+            "-.5",
+            "+3",
+            "1e-3",
+            "2.E4",
+            "0.0460751",
+            "-1.4",
+            "12345678",
+            "16777215",
+            "0.725000",
+            "1e10",
+            "1e-10",
+            "16777217",
+            "16777219",
+            "1.00000005960464477539",
+            "33554435",
+            "3.4028e3",
+            "9.999999",
+            "0.1",
+            "0.3",
+            "123.456e-7",
+            "7e+2",
+        ];
+        for c in cases {
+            let want: f32 = c.parse().unwrap();
+            if let Some(got) = fast_f32(c.as_bytes()) {
+                assert_eq!(got.to_bits(), want.to_bits(), "{c}");
+            }
+            assert_eq!(parse_f32(c).map(f32::to_bits), Some(want.to_bits()), "{c}");
+        }
+        // Pseudo-random decimals with up to 17 digits and exponents around the fast range
+        let mut x: u64 = 0x9e3779b97f4a7c15;
+        for _ in 0..300_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let m = x % 100_000_000_000_000_000;
+            let digits = 1 + (x >> 60) as u32 % 17;
+            let m = m % 10u64.pow(digits);
+            let e = ((x >> 40) % 61) as i32 - 30;
+            let s = format!("{m}e{e}");
+            let want: f32 = s.parse().unwrap();
+            if let Some(got) = fast_f32(s.as_bytes()) {
+                assert_eq!(got.to_bits(), want.to_bits(), "{s}");
+            }
+        }
+        for bad in ["", "-", ".", "e5", "1e", "1.2.3", "1e+", "inf", "nan", "1x"] {
+            assert_eq!(fast_f32(bad.as_bytes()), None, "{bad}");
+        }
+    }
     use std::path::PathBuf;
 
     fn lex(s: &str) -> Result<Vec<(TokKind, String)>, LexError> {

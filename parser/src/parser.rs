@@ -581,6 +581,34 @@ impl<'t> Parser<'t> {
         let mut vals = Values::Empty;
         match first.kind {
             TokKind::LBracket => loop {
+                // Plain numeric lists (the bulk of big meshes) take the token-free fast path
+                if matches!(vals, Values::Empty | Values::Ints(_) | Values::Floats(_))
+                    && ty.is_some_and(|t| {
+                        !matches!(
+                            t,
+                            ParamType::String
+                                | ParamType::Texture
+                                | ParamType::Bool
+                                | ParamType::Spectrum
+                        )
+                    })
+                {
+                    let is_int = ty == Some(ParamType::Integer);
+                    let (mut floats, mut ints) = match std::mem::replace(&mut vals, Values::Empty) {
+                        Values::Floats(v) => (v, None),
+                        Values::Ints(v) => (Vec::new(), Some(v)),
+                        _ => (Vec::new(), is_int.then(Vec::new)),
+                    };
+                    let closed = self.lx().scan_numbers(&mut floats, ints.as_mut());
+                    vals = match ints {
+                        Some(v) if !v.is_empty() => Values::Ints(v),
+                        _ if !floats.is_empty() => Values::Floats(floats),
+                        _ => Values::Empty,
+                    };
+                    if closed {
+                        break;
+                    }
+                }
                 let Some(t) = self.next()? else {
                     return Err(self.diag_at(first.at, true, "unclosed '[': missing ']'"));
                 };
