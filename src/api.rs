@@ -115,6 +115,8 @@ impl SceneBuilder {
             &ParamSet::default(),
             &Textures::default(),
             &mut Vec::new(),
+            &Loc::unknown(),
+            false,
         );
         materials.push(default.expect("matte is always made"));
         let gs = GraphicsState {
@@ -744,6 +746,8 @@ impl SceneBuilder {
             &current.params,
             &self.gs.textures,
             &mut diags,
+            &Loc::unknown(),
+            false,
         );
         for d in diags {
             self.report(d);
@@ -757,9 +761,9 @@ impl SceneBuilder {
         }
     }
 
-    fn new_material(&mut self, name: &str, params: &ParamSet) -> u32 {
+    fn new_material(&mut self, name: &str, params: &ParamSet, loc: &Loc) -> u32 {
         let mut diags = Vec::new();
-        let m = make_material(name, None, params, &self.gs.textures, &mut diags);
+        let m = make_material(name, None, params, &self.gs.textures, &mut diags, loc, true);
         for d in diags {
             self.report(d);
         }
@@ -881,12 +885,16 @@ impl MaterialParams<'_> {
 }
 
 /// pbrt-v3 `MakeMaterial`: `None` for `""`/`"none"`/`"interface"` (no surface scattering).
+/// `loc` is the directive's, for warnings about the material type (given only when
+/// `warn_type`; shapes overriding a material's parameters do not repeat them).
 fn make_material(
     name: &str,
     geom: Option<&ParamSet>,
     mat: &ParamSet,
     textures: &Textures,
     diags: &mut Vec<Diagnostic>,
+    loc: &Loc,
+    warn_type: bool,
 ) -> Option<Material> {
     let mut mp = MaterialParams {
         geom,
@@ -915,14 +923,9 @@ fn make_material(
             };
             let urough = mp.float("uroughness", 0.0);
             let vrough = mp.float("vroughness", 0.0);
-            if urough != 0.0 || vrough != 0.0 {
-                let loc = mat
-                    .loc_of("uroughness")
-                    .or_else(|| mat.loc_of("vroughness"))
-                    .cloned()
-                    .unwrap_or_else(Loc::unknown);
+            if (urough != 0.0 || vrough != 0.0) && warn_type {
                 mp.diags.push(Diagnostic::warning(
-                    &loc,
+                    loc,
                     "rough glass is not supported; rendering it as smooth glass",
                 ));
             }
@@ -932,15 +935,12 @@ fn make_material(
         }
         "plastic" | "metal" | "uber" | "substrate" | "translucent" | "disney" | "hair"
         | "fourier" | "kdsubsurface" | "subsurface" | "mix" => {
-            let loc = mat
-                .iter()
-                .next()
-                .map(|p| p.loc.clone())
-                .unwrap_or_else(Loc::unknown);
-            mp.diags.push(Diagnostic::warning(
-                &loc,
-                format!("material \"{name}\" is not supported by pbrt-rs; using \"matte\" with its \"Kd\""),
-            ));
+            if warn_type {
+                mp.diags.push(Diagnostic::warning(
+                    loc,
+                    format!("material \"{name}\" is not supported by pbrt-rs; using \"matte\" with its \"Kd\""),
+                ));
+            }
             for p in mat.iter() {
                 p.mark_used();
             }
@@ -950,15 +950,12 @@ fn make_material(
             }
         }
         _ => {
-            let loc = mat
-                .iter()
-                .next()
-                .map(|p| p.loc.clone())
-                .unwrap_or_else(Loc::unknown);
-            mp.diags.push(Diagnostic::warning(
-                &loc,
-                format!("Material \"{name}\" unknown. Using \"matte\"."),
-            ));
+            if warn_type {
+                mp.diags.push(Diagnostic::warning(
+                    loc,
+                    format!("Material \"{name}\" unknown. Using \"matte\"."),
+                ));
+            }
             Material::Matte {
                 kd: mp.spectrum("Kd", Vec3::splat(0.5)),
                 sigma: mp.float("sigma", 0.0),
@@ -1261,8 +1258,8 @@ impl ParserTarget for SceneBuilder {
         self.add_primitives(prims, lights, loc);
     }
 
-    fn material(&mut self, name: &str, params: ParamSet, _loc: &Loc) {
-        let index = self.new_material(name, &params);
+    fn material(&mut self, name: &str, params: ParamSet, loc: &Loc) {
+        let index = self.new_material(name, &params, loc);
         self.gs.material = MaterialInstance {
             name: name.to_string(),
             params: Arc::new(params),
@@ -1278,7 +1275,7 @@ impl ParserTarget for SceneBuilder {
                 "No parameter string \"type\" found in MakeNamedMaterial",
             );
         }
-        let index = self.new_material(&ty, &params);
+        let index = self.new_material(&ty, &params, loc);
         if self.gs.named_materials.contains_key(name) {
             self.warn(loc, format!("Named material \"{name}\" redefined."));
         }

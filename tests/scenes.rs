@@ -21,7 +21,10 @@ fn scene_files(dir: &Path, out: &mut Vec<PathBuf>) {
 #[test]
 fn every_shipped_scene_renders() {
     let mut scenes = Vec::new();
-    scene_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"), &mut scenes);
+    scene_files(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
+        &mut scenes,
+    );
     scenes.sort();
     assert!(scenes.len() >= 50, "found only {} scenes", scenes.len());
     for scene in &scenes {
@@ -32,7 +35,14 @@ fn every_shipped_scene_renders() {
             ..Default::default()
         };
         let (mut setup, diagnostics) = api::load_scene(scene, options).unwrap_or_else(|d| {
-            panic!("{}: {}", scene.display(), d.iter().map(|d| d.to_string()).collect::<Vec<_>>().join("\n"))
+            panic!(
+                "{}: {}",
+                scene.display(),
+                d.iter()
+                    .map(|d| d.to_string())
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            )
         });
         assert!(
             diagnostics.iter().all(|d| d.severity == Severity::Warning),
@@ -41,6 +51,10 @@ fn every_shipped_scene_renders() {
         );
         let stats = integrator::render(&mut setup, &Progress::default());
         assert_eq!(stats.bad_samples, 0, "{}: NaN/Inf samples", scene.display());
-        assert!(stats.camera_rays > 0, "{}: nothing rendered", scene.display());
+        assert!(
+            stats.camera_rays > 0,
+            "{}: nothing rendered",
+            scene.display()
+        );
     }
 }

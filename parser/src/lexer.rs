@@ -95,7 +95,7 @@ fn fast_f32(w: &[u8]) -> Option<f32> {
     let mut mantissa: u64 = 0;
     let mut exp10: i32 = 0;
     let mut any = false;
-    let mut digit = |mantissa: &mut u64, c: u8| -> Option<()> {
+    let digit = |mantissa: &mut u64, c: u8| -> Option<()> {
         *mantissa = mantissa.checked_mul(10)?.checked_add(u64::from(c - b'0'))?;
         Some(())
     };
