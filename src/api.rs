@@ -316,7 +316,9 @@ impl SceneBuilder {
             self.integrator
                 .take()
                 .unwrap_or(("path".into(), ParamSet::default(), unknown.clone()));
-        if iname != "whitted" {
+        if iloc.is_unknown() {
+            self.warn(&iloc, "no Integrator directive (pbrt-v3's default is \"path\"); rendering with \"whitted\"");
+        } else if iname != "whitted" {
             self.warn(
                 &iloc,
                 format!("integrator \"{iname}\" is not supported; rendering with \"whitted\""),
