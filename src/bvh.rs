@@ -10,7 +10,7 @@ use glam::Vec3;
 
 use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
-use crate::shapes::{Hit, Shape};
+use crate::shapes::{intersect_watertight, Hit, Shape};
 
 /// No material (pbrt-v3's `""`/`"none"`/`"interface"` material: the surface only bounds media).
 pub const NO_MATERIAL: u32 = u32::MAX;
@@ -37,6 +37,9 @@ struct LinearNode {
     /// Number of primitives; 0 for interior nodes.
     n_prims: u16,
     axis: u8,
+    /// For leaves: whether every primitive is a triangle whose hits are never rejected for
+    /// degeneracy, so [`Bvh::triangles`] alone answers its intersection tests.
+    all_triangles: bool,
 }
 
 const _: () = assert!(std::mem::size_of::<LinearNode>() == 32);
@@ -59,6 +62,9 @@ const N_BUCKETS: usize = 12;
 pub struct Bvh {
     pub primitives: Vec<Primitive>,
     nodes: Vec<LinearNode>,
+    /// World-space vertices of `primitives[i]` when it is a triangle (zero otherwise), in BVH
+    /// order: leaves of triangles are tested without going through the shape and its mesh.
+    triangles: Vec<[Vec3; 3]>,
 }
 
 /// pbrt-v3's `BVHPrimitiveInfo`.
@@ -133,9 +139,28 @@ impl Bvh {
         let mut nodes = Vec::with_capacity(root.size() as usize);
         flatten(&root, &mut nodes);
         drop(root);
+        // Copy triangle vertices in BVH order, and mark the leaves they alone answer for
+        let fast: Vec<bool> = ordered
+            .iter()
+            .map(|p| matches!(&p.shape, Shape::Triangle(t) if t.never_rejects_hits()))
+            .collect();
+        let triangles = ordered
+            .iter()
+            .map(|p| match &p.shape {
+                Shape::Triangle(t) => t.mesh.vertices(t.index),
+                _ => [Vec3::ZERO; 3],
+            })
+            .collect();
+        for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
+            let first = node.offset as usize;
+            node.all_triangles = fast[first..first + node.n_prims as usize]
+                .iter()
+                .all(|&f| f);
+        }
         Bvh {
             primitives: ordered,
             nodes,
+            triangles,
         }
     }
 
@@ -152,10 +177,21 @@ impl Bvh {
     /// indexes [`Bvh::primitives`].
     pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit)> = None;
-        self.traverse(ray, |prim, ray| {
-            if let Some(hit) = self.primitives[prim as usize].shape.intersect_hit(ray) {
-                ray.t_max = hit.t;
-                best = Some((prim, hit));
+        self.traverse(ray, |first, count, all_triangles, ray| {
+            for prim in first..first + count {
+                let hit = if all_triangles {
+                    intersect_watertight(self.triangles[prim as usize], ray).map(|(t, b)| Hit {
+                        t,
+                        data: b,
+                        extra: 0.0,
+                    })
+                } else {
+                    self.primitives[prim as usize].shape.intersect_hit(ray)
+                };
+                if let Some(hit) = hit {
+                    ray.t_max = hit.t;
+                    best = Some((prim, hit));
+                }
             }
             false
         });
@@ -170,18 +206,28 @@ impl Bvh {
     pub fn intersect_p(&self, ray: &Ray) -> bool {
         let mut ray = *ray;
         let mut any = false;
-        self.traverse(&mut ray, |prim, ray| {
-            any = self.primitives[prim as usize].shape.intersect_p(ray);
+        self.traverse(&mut ray, |first, count, all_triangles, ray| {
+            let prims = first as usize..(first + count) as usize;
+            any = if all_triangles {
+                self.triangles[prims]
+                    .iter()
+                    .any(|&p| intersect_watertight(p, ray).is_some())
+            } else {
+                self.primitives[prims]
+                    .iter()
+                    .any(|p| p.shape.intersect_p(ray))
+            };
             any
         });
         any
     }
 
-    /// pbrt-v3's traversal loop: `visit(prim, ray)` is called for the primitives of every leaf
-    /// the ray's `[0, t_max)` overlaps, near child first; it may shorten `ray.t_max` and
-    /// returns `true` to stop.
+    /// pbrt-v3's traversal loop: `visit(first, count, all_triangles, ray)` is called for the
+    /// primitives `first..first + count` of every leaf the ray's `[0, t_max)` overlaps, near
+    /// child first, and must test them in that order; it may shorten `ray.t_max` and returns
+    /// `true` to stop.
     #[inline(always)]
-    fn traverse(&self, ray: &mut Ray, mut visit: impl FnMut(u32, &mut Ray) -> bool) {
+    fn traverse(&self, ray: &mut Ray, mut visit: impl FnMut(u32, u32, bool, &mut Ray) -> bool) {
         if self.nodes.is_empty() {
             return;
         }
@@ -198,10 +244,8 @@ impl Bvh {
             if box_hit(node, ray, inv_dir, dir_is_neg) {
                 if node.n_prims > 0 {
                     // Intersect ray with primitives in leaf BVH node
-                    for i in 0..node.n_prims as u32 {
-                        if visit(node.offset + i, ray) {
-                            return;
-                        }
+                    if visit(node.offset, node.n_prims as u32, node.all_triangles, ray) {
+                        return;
                     }
                     if to_visit == 0 {
                         break;
@@ -428,6 +472,7 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<LinearNode>) {
             offset: *first,
             n_prims: *count as u16,
             axis: 0,
+            all_triangles: false,
         }),
         BuildNode::Interior {
             bounds,
@@ -442,6 +487,7 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<LinearNode>) {
                 offset: 0,
                 n_prims: 0,
                 axis: *axis,
+                all_triangles: false,
             });
             flatten(&children[0], nodes);
             nodes[me].offset = nodes.len() as u32;
@@ -517,8 +563,8 @@ mod tests {
         // Count node visits for a ray straight down
         let mut visits = 0;
         let mut ray = Ray::new(Vec3::new(50.2, 70.2, 1.0), -Vec3::Z);
-        bvh.traverse(&mut ray, |_, _| {
-            visits += 1;
+        bvh.traverse(&mut ray, |_, count, _, _| {
+            visits += count;
             false
         });
         eprintln!("prims tested {visits}");
@@ -579,10 +625,12 @@ mod tests {
             );
             let mut ray = Ray::new(Vec3::new(0.1, -0.2, 0.05), d);
             let mut visits = 0;
-            bvh.traverse(&mut ray, |i, r| {
-                visits += 1;
-                if let Some(h) = bvh.primitives[i as usize].shape.intersect_hit(r) {
-                    r.t_max = h.t;
+            bvh.traverse(&mut ray, |first, count, _, r| {
+                for i in first..first + count {
+                    visits += 1;
+                    if let Some(h) = bvh.primitives[i as usize].shape.intersect_hit(r) {
+                        r.t_max = h.t;
+                    }
                 }
                 false
             });

@@ -26,6 +26,7 @@ mod sphere;
 mod triangle;
 
 pub use triangle::TriangleMesh;
+pub(crate) use triangle::intersect_watertight;
 
 use std::sync::Arc;
 

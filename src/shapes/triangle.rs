@@ -140,6 +140,16 @@ impl Triangle {
         0.5 * (p1 - p0).cross(p2 - p0).length()
     }
 
+    /// Whether [`Triangle::intersect_hit`] reduces to the watertight test: the checks it adds
+    /// for degenerate triangles depend on the triangle only, and pass for this one.
+    #[must_use]
+    pub fn never_rejects_hits(&self) -> bool {
+        let p = self.mesh.vertices(self.index);
+        let n = (p[0] - p[2]).cross(p[1] - p[2]);
+        let ng = (p[2] - p[0]).cross(p[1] - p[0]);
+        n.length_squared() != 0.0 && ng.length_squared() != 0.0
+    }
+
     /// The watertight ray-triangle test; on a hit, `data` holds the barycentrics.
     #[inline(always)]
     pub fn intersect_hit(&self, ray: &Ray) -> Option<Hit> {
