@@ -10,7 +10,7 @@ use glam::Vec3;
 
 use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
-use crate::shapes::{intersect_watertight, Hit, Shape};
+use crate::shapes::{intersect_watertight_with, Hit, Shape, WatertightRay};
 
 /// No material (pbrt-v3's `""`/`"none"`/`"interface"` material: the surface only bounds media).
 pub const NO_MATERIAL: u32 = u32::MAX;
@@ -177,10 +177,12 @@ impl Bvh {
     /// indexes [`Bvh::primitives`].
     pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit)> = None;
+        let tri_ray = WatertightRay::new(ray);
         self.traverse(ray, |first, count, all_triangles, ray| {
             for prim in first..first + count {
                 let hit = if all_triangles {
-                    intersect_watertight(self.triangles[prim as usize], ray).map(|(t, b)| Hit {
+                    let p = self.triangles[prim as usize];
+                    intersect_watertight_with(p, &tri_ray, ray.t_max).map(|(t, b)| Hit {
                         t,
                         data: b,
                         extra: 0.0,
@@ -206,12 +208,13 @@ impl Bvh {
     pub fn intersect_p(&self, ray: &Ray) -> bool {
         let mut ray = *ray;
         let mut any = false;
+        let tri_ray = WatertightRay::new(&ray);
         self.traverse(&mut ray, |first, count, all_triangles, ray| {
             let prims = first as usize..(first + count) as usize;
             any = if all_triangles {
                 self.triangles[prims]
                     .iter()
-                    .any(|&p| intersect_watertight(p, ray).is_some())
+                    .any(|&p| intersect_watertight_with(p, &tri_ray, ray.t_max).is_some())
             } else {
                 self.primitives[prims]
                     .iter()

@@ -170,25 +170,32 @@ impl Whitted<'_> {
         let scene = &self.setup.scene;
         let mut l = Spectrum::ZERO;
         // Pass through surfaces without a material (bounded, unlike pbrt-v3, to avoid loops).
+        // The interaction stays in place: no `Option` of it is moved around.
         let mut ray_here = *ray;
-        let mut si = None;
-        for _ in 0..64 {
-            match scene.intersect(&mut ray_here) {
-                None => break,
+        let mut passes = 0;
+        let si = loop {
+            let hit = if passes < 64 {
+                scene.intersect(&mut ray_here)
+            } else {
+                None
+            };
+            match hit {
+                Some(hit)
+                    if scene.bvh.primitives[hit.prim as usize].material != NO_MATERIAL =>
+                {
+                    break hit;
+                }
                 Some(hit) => {
-                    if scene.bvh.primitives[hit.prim as usize].material != NO_MATERIAL {
-                        si = Some(hit);
-                        break;
-                    }
                     ray_here = hit.spawn_ray(ray_here.d);
+                    passes += 1;
+                }
+                None => {
+                    for &i in &scene.infinite_lights {
+                        l += scene.lights[i].le(ray);
+                    }
+                    return l;
                 }
             }
-        }
-        let Some(si) = si else {
-            for &i in &scene.infinite_lights {
-                l += scene.lights[i].le(ray);
-            }
-            return l;
         };
         let prim = &scene.bvh.primitives[si.prim as usize];
         let material = &scene.materials[prim.material as usize];

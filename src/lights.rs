@@ -319,7 +319,7 @@ impl Light {
                 })
             }
             Light::DiffuseArea(al) => {
-                let (p_shape, pdf) = al.shape.sample(reference, u)?;
+                let (p_shape, pdf) = al.shape.sample_given_area(reference, u, || al.area)?;
                 let to_light = p_shape.p - reference.p;
                 if pdf == 0.0 || to_light.length_squared() == 0.0 {
                     return None;

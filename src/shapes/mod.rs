@@ -26,7 +26,7 @@ mod sphere;
 mod triangle;
 
 pub use triangle::TriangleMesh;
-pub(crate) use triangle::intersect_watertight;
+pub(crate) use triangle::{intersect_watertight_with, WatertightRay};
 
 use std::sync::Arc;
 
@@ -160,9 +160,26 @@ impl Shape {
     /// infinite. Spheres use cone sampling when `reference` is outside.
     #[must_use]
     pub fn sample(&self, reference: &Interaction, u: Vec2) -> Option<(Interaction, f32)> {
+        self.sample_given_area(reference, u, || self.area())
+    }
+
+    /// [`Shape::sample`] for a caller that knows the shape's area (an area light caches it):
+    /// `area()` must return [`Shape::area`]; it is called only when needed.
+    #[inline]
+    #[must_use]
+    pub fn sample_given_area(
+        &self,
+        reference: &Interaction,
+        u: Vec2,
+        area: impl FnOnce() -> f32,
+    ) -> Option<(Interaction, f32)> {
         let (it, pdf) = match self {
             Shape::Sphere(s) => s.sample_from(reference, u),
-            _ => {
+            Shape::Triangle(t) => {
+                let (it, pdf) = t.sample_area_given(u, area());
+                (it, area_to_solid_angle(reference, &it, pdf))
+            }
+            Shape::Disk(_) => {
                 let (it, pdf) = self.sample_area(u);
                 (it, area_to_solid_angle(reference, &it, pdf))
             }

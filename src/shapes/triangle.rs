@@ -282,6 +282,12 @@ impl Triangle {
 
     /// pbrt-v3's `Triangle::Sample(u, &pdf)`.
     pub fn sample_area(&self, u: Vec2) -> (Interaction, f32) {
+        self.sample_area_given(u, self.area())
+    }
+
+    /// [`Triangle::sample_area`] for a caller that has `area` (which must be
+    /// [`Triangle::area`]) at hand.
+    pub(crate) fn sample_area_given(&self, u: Vec2, area: f32) -> (Interaction, f32) {
         let mesh = &*self.mesh;
         let v = mesh.vertex_indices(self.index);
         let [p0, p1, p2] = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
@@ -304,7 +310,60 @@ impl Triangle {
             n,
             ..Default::default()
         };
-        (it, 1.0 / self.area())
+        (it, 1.0 / area)
+    }
+}
+
+/// The per-ray part of the watertight test: the permutation that makes the ray direction's
+/// largest component `z`, and the shear that aligns the direction with `+z`. Computing it
+/// once per ray instead of once per triangle changes no arithmetic.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WatertightRay {
+    o: Vec3,
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: f32,
+    sy: f32,
+    sz: f32,
+}
+
+impl WatertightRay {
+    #[inline(always)]
+    pub(crate) fn new(ray: &Ray) -> WatertightRay {
+        // Permute components of triangle vertices and ray direction
+        let ad = ray.d.abs();
+        let kz = if ad.x > ad.y {
+            if ad.x > ad.z {
+                0
+            } else {
+                2
+            }
+        } else if ad.y > ad.z {
+            1
+        } else {
+            2
+        };
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let d = ray.d.to_array();
+        let (dx, dy, dz) = (d[kx], d[ky], d[kz]);
+        WatertightRay {
+            o: ray.o,
+            kx,
+            ky,
+            kz,
+            sx: -dx / dz,
+            sy: -dy / dz,
+            sz: 1.0 / dz,
+        }
+    }
+
+    /// `v - o`, permuted.
+    #[inline(always)]
+    fn translate_permute(&self, v: Vec3) -> Vec3 {
+        let a = (v - self.o).to_array();
+        Vec3::new(a[self.kx], a[self.ky], a[self.kz])
     }
 }
 
@@ -312,36 +371,23 @@ impl Triangle {
 /// 3.6.2): `t` and the barycentrics `(b0, b1, b2)` of the hit.
 #[inline(always)]
 pub(crate) fn intersect_watertight(p: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec3)> {
-    // Translate vertices based on ray origin
-    let p0t = p[0] - ray.o;
-    let p1t = p[1] - ray.o;
-    let p2t = p[2] - ray.o;
+    intersect_watertight_with(p, &WatertightRay::new(ray), ray.t_max)
+}
 
-    // Permute components of triangle vertices and ray direction
-    let ad = ray.d.abs();
-    let kz = if ad.x > ad.y {
-        if ad.x > ad.z {
-            0
-        } else {
-            2
-        }
-    } else if ad.y > ad.z {
-        1
-    } else {
-        2
-    };
-    let kx = if kz == 2 { 0 } else { kz + 1 };
-    let ky = if kx == 2 { 0 } else { kx + 1 };
-    let perm = |v: Vec3| Vec3::new(v[kx], v[ky], v[kz]);
-    let d = perm(ray.d);
-    let mut p0t = perm(p0t);
-    let mut p1t = perm(p1t);
-    let mut p2t = perm(p2t);
+/// [`intersect_watertight`] with the per-ray setup done beforehand, for hits before `t_max`.
+#[inline(always)]
+pub(crate) fn intersect_watertight_with(
+    p: [Vec3; 3],
+    ray: &WatertightRay,
+    t_max: f32,
+) -> Option<(f32, Vec3)> {
+    // Translate vertices based on ray origin, and permute
+    let mut p0t = ray.translate_permute(p[0]);
+    let mut p1t = ray.translate_permute(p[1]);
+    let mut p2t = ray.translate_permute(p[2]);
 
     // Apply shear transformation to translated vertex positions
-    let sx = -d.x / d.z;
-    let sy = -d.y / d.z;
-    let sz = 1.0 / d.z;
+    let (sx, sy, sz) = (ray.sx, ray.sy, ray.sz);
     p0t.x += sx * p0t.z;
     p0t.y += sy * p0t.z;
     p1t.x += sx * p1t.z;
@@ -380,10 +426,10 @@ pub(crate) fn intersect_watertight(p: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec3
     p1t.z *= sz;
     p2t.z *= sz;
     let t_scaled = e0 * p0t.z + e1 * p1t.z + e2 * p2t.z;
-    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < ray.t_max * det) {
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
         return None;
     }
-    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > ray.t_max * det) {
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
         return None;
     }
 
