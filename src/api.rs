@@ -389,8 +389,17 @@ impl SceneBuilder {
         let scale = params.find_one_float("scale", 1.0);
         let diagonal = params.find_one_float("diagonal", 35.0);
         let max_lum = params.find_one_float("maxsampleluminance", f32::INFINITY);
-        let film = Film::new(IVec2::new(xres, yres), crop, filter, filename, scale, max_lum)?;
-        Ok(film.with_diagonal(diagonal).with_variance(self.options.variance))
+        let film = Film::new(
+            IVec2::new(xres, yres),
+            crop,
+            filter,
+            filename,
+            scale,
+            max_lum,
+        )?;
+        Ok(film
+            .with_diagonal(diagonal)
+            .with_variance(self.options.variance))
     }
 
     fn make_sampler(

@@ -180,9 +180,7 @@ impl Whitted<'_> {
                 None
             };
             match hit {
-                Some(hit)
-                    if scene.bvh.primitives[hit.prim as usize].material != NO_MATERIAL =>
-                {
+                Some(hit) if scene.bvh.primitives[hit.prim as usize].material != NO_MATERIAL => {
                     break hit;
                 }
                 Some(hit) => {

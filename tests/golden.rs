@@ -34,9 +34,20 @@ fn render(scene: &str) -> Render {
 }
 
 fn render_spp(scene: &str, spp: Option<u32>) -> Render {
-    let options = Options { variance: true, spp, outfile: Some("unused.exr".into()), ..Default::default() };
+    let options = Options {
+        variance: true,
+        spp,
+        outfile: Some("unused.exr".into()),
+        ..Default::default()
+    };
     let (mut setup, _) = api::load_scene(&repo(scene), options).unwrap_or_else(|d| {
-        panic!("{scene}: {}", d.iter().map(|d| d.to_string()).collect::<Vec<_>>().join("\n"))
+        panic!(
+            "{scene}: {}",
+            d.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        )
     });
     let stats = integrator::render(&mut setup, &Progress::default());
     // Per-sample variance: the variance of the pixel mean times its sample count
@@ -47,7 +58,11 @@ fn render_spp(scene: &str, spp: Option<u32>) -> Render {
             v[c] *= n[c];
         }
     }
-    Render { image: setup.film.image(), variance, stats }
+    Render {
+        image: setup.film.image(),
+        variance,
+        stats,
+    }
 }
 
 /// The per-sample variance of a scene's pixels, estimated by pbrt-rs at 256 spp and stored in
@@ -61,8 +76,9 @@ fn reference_variance(scene: &str, name: &str) -> Image {
         imageio::write_image(&path, &r.variance).unwrap();
         eprintln!("blessed {}", path.display());
     }
-    imageio::read_image(&path)
-        .unwrap_or_else(|e| panic!("{e}: run the golden tests once with PBRT_RS_BLESS=1 to create it"))
+    imageio::read_image(&path).unwrap_or_else(|e| {
+        panic!("{e}: run the golden tests once with PBRT_RS_BLESS=1 to create it")
+    })
 }
 
 fn golden(name: &str) -> Image {
@@ -79,7 +95,11 @@ fn save_failure(name: &str, ours: &Image, reference: &Image, z: Option<&Image>) 
     let dir = failure_dir(name);
     imageio::write_image(&dir.join("render.exr"), ours).unwrap();
     imageio::write_image(&dir.join("reference.exr"), reference).unwrap();
-    imageio::write_image(&dir.join("difference.exr"), &imgdiff::difference_image(ours, reference)).unwrap();
+    imageio::write_image(
+        &dir.join("difference.exr"),
+        &imgdiff::difference_image(ours, reference),
+    )
+    .unwrap();
     if let Some(z) = z {
         imageio::write_image(&dir.join("zscore.exr"), z).unwrap();
     }
@@ -87,8 +107,15 @@ fn save_failure(name: &str, ours: &Image, reference: &Image, z: Option<&Image>) 
 }
 
 fn assert_finite(name: &str, r: &Render) {
-    assert_eq!(r.stats.bad_samples, 0, "{name}: NaN/Inf samples (first at {:?})", r.stats.first_bad_pixel);
-    assert!(r.image.pixels.iter().flatten().all(|v| v.is_finite()), "{name}: non-finite pixel");
+    assert_eq!(
+        r.stats.bad_samples, 0,
+        "{name}: NaN/Inf samples (first at {:?})",
+        r.stats.first_bad_pixel
+    );
+    assert!(
+        r.image.pixels.iter().flatten().all(|v| v.is_finite()),
+        "{name}: non-finite pixel"
+    );
 }
 
 /// Fraction of pixels whose every channel is within `rel` of the reference.
@@ -97,7 +124,9 @@ fn fraction_equal(a: &Image, b: &Image, rel: f32) -> f64 {
         .pixels
         .iter()
         .zip(&b.pixels)
-        .filter(|(p, q)| (0..3).all(|c| (p[c] - q[c]).abs() <= rel * p[c].abs().max(q[c].abs()) + 1e-6))
+        .filter(|(p, q)| {
+            (0..3).all(|c| (p[c] - q[c]).abs() <= rel * p[c].abs().max(q[c].abs()) + 1e-6)
+        })
         .count();
     ok as f64 / a.pixels.len() as f64
 }
@@ -110,7 +139,11 @@ fn check_deterministic(scene: &str, reference: &str) {
     let frac = fraction_equal(&r.image, &g, 1e-3);
     if frac < 0.995 {
         let dir = save_failure(reference, &r.image, &g, None);
-        panic!("{scene}: only {:.3}% of pixels equal pbrt-v3's within 1e-3 (see {})", frac * 100.0, dir.display());
+        panic!(
+            "{scene}: only {:.3}% of pixels equal pbrt-v3's within 1e-3 (see {})",
+            frac * 100.0,
+            dir.display()
+        );
     }
 }
 
@@ -128,9 +161,17 @@ fn z_test(ours: &Image, sample_variance: &Image, reference: &Image, spp: u32) ->
         for c in 0..3 {
             let (a, b) = (ours.pixels[i][c], reference.pixels[i][c]);
             let var = sample_variance.pixels[i][c] * (1.0 / spp as f32 + 1.0 / 1024.0);
-            let z = if var > 0.0 { (a - b).abs() / var.sqrt() } else { 0.0 };
+            let z = if var > 0.0 {
+                (a - b).abs() / var.sqrt()
+            } else {
+                0.0
+            };
             z_img.pixels[i][c] = z;
-            let ok = if var > 0.0 { z <= z_crit } else { (a - b).abs() <= 1e-3 * a.abs().max(b.abs()) + 1e-4 };
+            let ok = if var > 0.0 {
+                z <= z_crit
+            } else {
+                (a - b).abs() <= 1e-3 * a.abs().max(b.abs()) + 1e-4
+            };
             pass &= ok;
         }
         accepted += pass as usize;
@@ -156,13 +197,16 @@ fn inverse_normal_two_sided(p: f64) -> f64 {
 fn erfc(x: f64) -> f64 {
     let z = x.abs();
     let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t * (-z * z - 1.26551223
-        + t * (1.00002368
-            + t * (0.37409196
-                + t * (0.09678418
-                    + t * (-0.18628806
-                        + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-        .exp();
+    let r = t
+        * (-z * z - 1.26551223
+            + t * (1.00002368
+                + t * (0.37409196
+                    + t * (0.09678418
+                        + t * (-0.18628806
+                            + t * (0.27886807
+                                + t * (-1.13520398
+                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+            .exp();
     if x >= 0.0 {
         r
     } else {
@@ -195,7 +239,8 @@ fn biased_blocks(
                     for c in 0..3 {
                         a += ours.pixels[i][c] as f64;
                         b += reference.pixels[i][c] as f64;
-                        v += sample_variance.pixels[i][c] as f64 * (1.0 / spp as f64 + 1.0 / 1024.0);
+                        v +=
+                            sample_variance.pixels[i][c] as f64 * (1.0 / spp as f64 + 1.0 / 1024.0);
                     }
                 }
             }
@@ -215,7 +260,8 @@ fn biased_blocks(
 /// Accuracy against pbrt-v3 at the same sample count, for a noisy scene.
 fn check_noisy(scene: &str, pbrt_same_spp: &str, reference: &str, spp: u32) {
     let r = render(scene);
-    let sample_variance = reference_variance(scene, &reference.replace(".exr", "").replace('/', "_"));
+    let sample_variance =
+        reference_variance(scene, &reference.replace(".exr", "").replace('/', "_"));
     assert_finite(scene, &r);
     let reference_img = golden(reference);
     let pbrt = golden(pbrt_same_spp);
@@ -223,18 +269,31 @@ fn check_noisy(scene: &str, pbrt_same_spp: &str, reference: &str, spp: u32) {
     let theirs = imgdiff::diff(&pbrt, &reference_img).unwrap();
     let mut problems = Vec::new();
     if ours.rel_mse > 1.1 * theirs.rel_mse {
-        problems.push(format!("relMSE {:.4e} > 1.1 x pbrt-v3's {:.4e}", ours.rel_mse, theirs.rel_mse));
+        problems.push(format!(
+            "relMSE {:.4e} > 1.1 x pbrt-v3's {:.4e}",
+            ours.rel_mse, theirs.rel_mse
+        ));
     }
     if (ours.mean_ratio - 1.0).abs() > 0.01 {
-        problems.push(format!("mean ratio {:.4} to the reference", ours.mean_ratio));
+        problems.push(format!(
+            "mean ratio {:.4} to the reference",
+            ours.mean_ratio
+        ));
     }
     let (frac, z_img) = z_test(&r.image, &sample_variance, &reference_img, spp);
     if frac < 0.995 {
-        problems.push(format!("only {:.3}% of pixels pass the z-test", frac * 100.0));
+        problems.push(format!(
+            "only {:.3}% of pixels pass the z-test",
+            frac * 100.0
+        ));
     }
     let blocks = biased_blocks(&r.image, &sample_variance, &reference_img, spp, 8);
     if !blocks.is_empty() {
-        problems.push(format!("{} biased 8x8 blocks, first {:?}", blocks.len(), blocks[0]));
+        problems.push(format!(
+            "{} biased 8x8 blocks, first {:?}",
+            blocks.len(),
+            blocks[0]
+        ));
     }
     if !problems.is_empty() {
         let dir = save_failure(reference, &r.image, &reference_img, Some(&z_img));
@@ -251,12 +310,18 @@ fn check_noisy(scene: &str, pbrt_same_spp: &str, reference: &str, spp: u32) {
 
 #[test]
 fn point_shadow_halton_box_equals_pbrt_v3() {
-    check_deterministic("scenes/synthetic/a_point_shadow_16.pbrt", "synthetic/a_point_shadow_16.exr");
+    check_deterministic(
+        "scenes/synthetic/a_point_shadow_16.pbrt",
+        "synthetic/a_point_shadow_16.exr",
+    );
 }
 
 #[test]
 fn point_shadow_random_box_equals_pbrt_v3() {
-    check_deterministic("scenes/synthetic/a_point_shadow-random-box_16.pbrt", "synthetic/a_point_shadow-random-box_16.exr");
+    check_deterministic(
+        "scenes/synthetic/a_point_shadow-random-box_16.pbrt",
+        "synthetic/a_point_shadow-random-box_16.exr",
+    );
 }
 
 #[test]
@@ -277,32 +342,58 @@ fn point_shadow_halton_gaussian_equals_pbrt_v3() {
 
 #[test]
 fn point_light_placed_by_ctm_equals_pbrt_v3() {
-    check_deterministic("scenes/synthetic/f_pointlight_ctm_4.pbrt", "synthetic/f_pointlight_ctm_4.exr");
+    check_deterministic(
+        "scenes/synthetic/f_pointlight_ctm_4.pbrt",
+        "synthetic/f_pointlight_ctm_4.exr",
+    );
 }
 
 #[test]
 fn stress_scales_equal_pbrt_v3() {
     for s in ["tiny", "unit", "huge"] {
-        check_deterministic(&format!("scenes/synthetic/e_stress_{s}_4.pbrt"), &format!("synthetic/e_stress_{s}_4.exr"));
+        check_deterministic(
+            &format!("scenes/synthetic/e_stress_{s}_4.pbrt"),
+            &format!("synthetic/e_stress_{s}_4.exr"),
+        );
     }
 }
 
 #[test]
 fn area_soft_shadows_match_pbrt_v3_accuracy() {
-    check_noisy("scenes/synthetic/b_area_soft_16.pbrt", "synthetic/b_area_soft_16.exr", "synthetic/b_area_soft_1024.exr", 16);
+    check_noisy(
+        "scenes/synthetic/b_area_soft_16.pbrt",
+        "synthetic/b_area_soft_16.exr",
+        "synthetic/b_area_soft_1024.exr",
+        16,
+    );
 }
 
 #[test]
 fn mirror_floor_matches_pbrt_v3_accuracy() {
-    check_noisy("scenes/synthetic/c_mirror_floor_16.pbrt", "synthetic/c_mirror_floor_16.exr", "synthetic/c_mirror_floor_1024.exr", 16);
+    check_noisy(
+        "scenes/synthetic/c_mirror_floor_16.pbrt",
+        "synthetic/c_mirror_floor_16.exr",
+        "synthetic/c_mirror_floor_1024.exr",
+        16,
+    );
 }
 
 #[test]
 fn cornell_mirror_sphere_matches_pbrt_v3_accuracy() {
-    check_noisy("scenes/synthetic/d_cornell_4.pbrt", "synthetic/d_cornell_4.exr", "synthetic/d_cornell_1024.exr", 4);
+    check_noisy(
+        "scenes/synthetic/d_cornell_4.pbrt",
+        "synthetic/d_cornell_4.exr",
+        "synthetic/d_cornell_1024.exr",
+        4,
+    );
 }
 
 #[test]
 fn showcase_dragon_matches_pbrt_v3_accuracy() {
-    check_noisy("scenes/dragon-mirror.pbrt", "dragon-mirror_16.exr", "dragon-mirror_1024.exr", 16);
+    check_noisy(
+        "scenes/dragon-mirror.pbrt",
+        "dragon-mirror_16.exr",
+        "dragon-mirror_1024.exr",
+        16,
+    );
 }
