@@ -107,7 +107,37 @@ pub fn radical_inverse(base_index: usize, a: u64) -> f32 {
         base_index < RADICAL_INVERSE_BASES,
         "radical inverse base index {base_index} is >= 1024"
     );
-    let base = u64::from(PRIMES[base_index]);
+    with_const_base!(
+        base_index,
+        radical_inverse_in_base,
+        (a),
+        radical_inverse_in_base_dyn(u64::from(PRIMES[base_index]), a)
+    )
+}
+
+/// Expands to a `match` calling `$f::<BASE>($args)` with the prime of `$index` as a constant for
+/// the first 128 bases (so the digit division compiles to a multiply, as pbrt-v3's
+/// per-base specializations do), and to `$fallback` beyond.
+macro_rules! with_const_base {
+    ($index:expr, $f:ident, $args:tt, $fallback:expr) => {
+        with_const_base!(@arms $index, $f, $args, $fallback, [0 => 2, 1 => 3, 2 => 5, 3 => 7, 4 => 11, 5 => 13, 6 => 17, 7 => 19, 8 => 23, 9 => 29, 10 => 31, 11 => 37, 12 => 41, 13 => 43, 14 => 47, 15 => 53, 16 => 59, 17 => 61, 18 => 67, 19 => 71, 20 => 73, 21 => 79, 22 => 83, 23 => 89, 24 => 97, 25 => 101, 26 => 103, 27 => 107, 28 => 109, 29 => 113, 30 => 127, 31 => 131, 32 => 137, 33 => 139, 34 => 149, 35 => 151, 36 => 157, 37 => 163, 38 => 167, 39 => 173, 40 => 179, 41 => 181, 42 => 191, 43 => 193, 44 => 197, 45 => 199, 46 => 211, 47 => 223, 48 => 227, 49 => 229, 50 => 233, 51 => 239, 52 => 241, 53 => 251, 54 => 257, 55 => 263, 56 => 269, 57 => 271, 58 => 277, 59 => 281, 60 => 283, 61 => 293, 62 => 307, 63 => 311, 64 => 313, 65 => 317, 66 => 331, 67 => 337, 68 => 347, 69 => 349, 70 => 353, 71 => 359, 72 => 367, 73 => 373, 74 => 379, 75 => 383, 76 => 389, 77 => 397, 78 => 401, 79 => 409, 80 => 419, 81 => 421, 82 => 431, 83 => 433, 84 => 439, 85 => 443, 86 => 449, 87 => 457, 88 => 461, 89 => 463, 90 => 467, 91 => 479, 92 => 487, 93 => 491, 94 => 499, 95 => 503, 96 => 509, 97 => 521, 98 => 523, 99 => 541, 100 => 547, 101 => 557, 102 => 563, 103 => 569, 104 => 571, 105 => 577, 106 => 587, 107 => 593, 108 => 599, 109 => 601, 110 => 607, 111 => 613, 112 => 617, 113 => 619, 114 => 631, 115 => 641, 116 => 643, 117 => 647, 118 => 653, 119 => 659, 120 => 661, 121 => 673, 122 => 677, 123 => 683, 124 => 691, 125 => 701, 126 => 709, 127 => 719])
+    };
+    (@arms $index:expr, $f:ident, $args:tt, $fallback:expr, [$($i:literal => $p:literal),*]) => {
+        match $index {
+            $($i => $f::<$p> $args,)*
+            _ => $fallback,
+        }
+    };
+}
+use with_const_base;
+
+#[inline(always)]
+fn radical_inverse_in_base<const BASE: u64>(a: u64) -> f32 {
+    radical_inverse_in_base_dyn(BASE, a)
+}
+
+#[inline(always)]
+fn radical_inverse_in_base_dyn(base: u64, a: u64) -> f32 {
     let inv_base = 1.0f32 / base as f32;
     let mut reversed_digits = 0u64;
     let mut inv_base_n = 1.0f32;
@@ -129,7 +159,21 @@ pub fn radical_inverse(base_index: usize, a: u64) -> f32 {
 /// If `base_index >= 1024` or `perm` is shorter than the base.
 #[must_use]
 pub fn scrambled_radical_inverse(base_index: usize, a: u64, perm: &[u16]) -> f32 {
-    let base = u64::from(PRIMES[base_index]);
+    with_const_base!(
+        base_index,
+        scrambled_radical_inverse_in_base,
+        (a, perm),
+        scrambled_radical_inverse_in_base_dyn(u64::from(PRIMES[base_index]), a, perm)
+    )
+}
+
+#[inline(always)]
+fn scrambled_radical_inverse_in_base<const BASE: u64>(a: u64, perm: &[u16]) -> f32 {
+    scrambled_radical_inverse_in_base_dyn(BASE, a, perm)
+}
+
+#[inline(always)]
+fn scrambled_radical_inverse_in_base_dyn(base: u64, a: u64, perm: &[u16]) -> f32 {
     let inv_base = 1.0f32 / base as f32;
     let mut reversed_digits = 0u64;
     let mut inv_base_n = 1.0f32;
