@@ -22,9 +22,13 @@
 //! pixel, so merging tiles in a fixed order gives a bit-identical image whatever the thread
 //! count.
 //!
-//! Optionally ([`Film::with_variance`]) the film also keeps, per pixel, the count, sum and sum
-//! of squares (in `f64`) of the samples that fall inside that pixel, for the statistical golden
-//! tests ([`Film::variance_image`]).
+//! Optionally ([`Film::with_variance`]) the film also keeps, per pixel and in `f64`, the sums
+//! over every sample that reaches the pixel through the filter that give the variance of the
+//! pixel's filter-weighted mean ([`Film::variance_image`], [`Film::sample_count_image`]), for
+//! the statistical golden tests. A pixel value is the ratio estimator
+//! `mu = sum(w_i y_i) / sum(w_i)` (filter weights `w_i`, camera-weighted radiance `y_i`); to
+//! first order (the delta method) its variance is `sum(w_i^2 (y_i - mu)^2) / (sum w_i)^2`, which
+//! needs `sum w`, `sum w^2`, `sum w y`, `sum w^2 y` and `sum w^2 y^2`.
 
 use glam::{IVec2, Vec2, Vec3};
 
@@ -123,30 +127,68 @@ impl Bounds2i {
     }
 }
 
-/// Running per-pixel statistics of the unweighted samples that land inside the pixel.
+/// Running per-pixel sums for the variance of the filter-weighted pixel mean: over every sample
+/// `i` reaching the pixel with filter weight `w_i` and value `y_i` (radiance after the
+/// `maxsampleluminance` clamp, times the camera ray weight), `sum w`, `sum w^2`, `sum w y`,
+/// `sum w^2 y` and `sum w^2 y^2`, per channel where `y` appears.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct PixelStats {
-    n: u32,
-    sum: [f64; 3],
-    sum_sq: [f64; 3],
+    sum_w: f64,
+    sum_w2: f64,
+    sum_wy: [f64; 3],
+    sum_w2y: [f64; 3],
+    sum_w2y2: [f64; 3],
 }
 
 impl PixelStats {
-    fn add(&mut self, l: Vec3) {
-        self.n += 1;
-        for (c, v) in l.to_array().into_iter().enumerate() {
+    fn add(&mut self, w: f32, y: [f32; 3]) {
+        let w = f64::from(w);
+        let w2 = w * w;
+        self.sum_w += w;
+        self.sum_w2 += w2;
+        for (c, v) in y.into_iter().enumerate() {
             let v = f64::from(v);
-            self.sum[c] += v;
-            self.sum_sq[c] += v * v;
+            self.sum_wy[c] += w * v;
+            self.sum_w2y[c] += w2 * v;
+            self.sum_w2y2[c] += w2 * v * v;
         }
     }
 
     fn merge(&mut self, o: &PixelStats) {
-        self.n += o.n;
+        self.sum_w += o.sum_w;
+        self.sum_w2 += o.sum_w2;
         for c in 0..3 {
-            self.sum[c] += o.sum[c];
-            self.sum_sq[c] += o.sum_sq[c];
+            self.sum_wy[c] += o.sum_wy[c];
+            self.sum_w2y[c] += o.sum_w2y[c];
+            self.sum_w2y2[c] += o.sum_w2y2[c];
         }
+    }
+
+    /// Kish's effective sample count `(sum w)^2 / sum w^2`: the number of equally weighted
+    /// samples whose mean would have the same variance. It equals the sample count for the box
+    /// filter; 0 without samples.
+    fn effective_count(&self) -> f64 {
+        if self.sum_w2 > 0.0 {
+            self.sum_w * self.sum_w / self.sum_w2
+        } else {
+            0.0
+        }
+    }
+
+    /// Delta-method variance of the ratio estimator `sum(w y) / sum(w)`, with the small-sample
+    /// factor `n / (n - 1)` for the effective count `n` (so that for equal weights it is the
+    /// usual `s^2 / n`). 0 when `n <= 1`.
+    fn estimator_variance(&self) -> [f64; 3] {
+        let n = self.effective_count();
+        if n <= 1.0 || self.sum_w == 0.0 {
+            return [0.0; 3];
+        }
+        std::array::from_fn(|c| {
+            let mu = self.sum_wy[c] / self.sum_w;
+            // sum w^2 (y - mu)^2, expanded
+            let ss = self.sum_w2y2[c] - 2.0 * mu * self.sum_w2y[c] + mu * mu * self.sum_w2;
+            (ss.max(0.0) / (self.sum_w * self.sum_w) * n / (n - 1.0)).max(0.0)
+        })
     }
 }
 
@@ -305,7 +347,8 @@ impl Film {
     }
 
     /// Turns on the per-pixel sample statistics behind [`Film::variance_image`] and
-    /// [`Film::sample_count_image`] (56 extra bytes per pixel, in the film and in each tile).
+    /// [`Film::sample_count_image`] (88 extra bytes per pixel, in the film and in each tile,
+    /// and a second pass over each sample's filter footprint).
     /// Must be called before tiles are created.
     #[must_use]
     pub fn with_variance(mut self, enabled: bool) -> Film {
@@ -471,48 +514,39 @@ impl Film {
         )
     }
 
-    /// Per-pixel variance of the pixel's mean sample value, `s^2 / n`, in the units of
-    /// [`Film::image`] (times `scale^2`), for Mitsuba-style z-tests against a reference.
+    /// Per-pixel variance of the pixel value itself (the filter-weighted mean of every sample
+    /// reaching the pixel), in the units of [`Film::image`] (times `scale^2`), for Mitsuba-style
+    /// z-tests against a reference.
     ///
-    /// Counts only samples whose film position lies inside the pixel (`floor(p_film)`), each
-    /// unweighted by the filter (but after the `maxsampleluminance` clamp and times the camera
-    /// ray weight). Pixels with fewer than 2 samples, and every pixel when
-    /// [`Film::with_variance`] was not enabled, get 0.
+    /// This is the delta-method variance of the ratio estimator,
+    /// `n/(n-1) * sum(w_i^2 (y_i - mu)^2) / (sum w_i)^2` over the samples `y_i` (after the
+    /// `maxsampleluminance` clamp and times the camera ray weight) with filter weights `w_i`
+    /// and `n` the effective sample count of [`Film::sample_count_image`]. It treats the
+    /// samples as independent, so for stratified and low-discrepancy samplers it is an upper
+    /// estimate; it ignores the final clamp of negative pixels to 0. Pixels with `n <= 1`, and
+    /// every pixel when [`Film::with_variance`] was not enabled, get 0. Neighbouring pixels
+    /// share samples when the filter is wider than a pixel, so their errors are correlated.
     #[must_use]
     pub fn variance_image(&self) -> Image {
-        let b = self.cropped_pixel_bounds;
         let s2 = f64::from(self.scale) * f64::from(self.scale);
-        let pixels = match &self.stats {
-            None => vec![[0.0; 3]; self.pixels.len()],
-            Some(stats) => stats
-                .iter()
-                .map(|st| {
-                    if st.n < 2 {
-                        return [0.0; 3];
-                    }
-                    let n = f64::from(st.n);
-                    std::array::from_fn(|c| {
-                        let var = (st.sum_sq[c] - st.sum[c] * st.sum[c] / n) / (n - 1.0);
-                        (var.max(0.0) / n * s2) as f32
-                    })
-                })
-                .collect(),
-        };
-        Image {
-            width: b.width() as usize,
-            height: b.height() as usize,
-            pixels,
-        }
+        self.stats_image(|st| st.estimator_variance().map(|v| (v * s2) as f32))
     }
 
-    /// Per-pixel sample counts (same in all three channels) of the samples behind
-    /// [`Film::variance_image`]; all 0 if [`Film::with_variance`] was not enabled.
+    /// Per-pixel effective sample count (the same in all three channels) of the samples behind
+    /// [`Film::variance_image`]: Kish's `(sum w)^2 / sum w^2` over the filter weights of every
+    /// sample reaching the pixel. For the box filter of radius 0.5 this is the number of samples
+    /// inside the pixel; wider filters give more. All 0 if [`Film::with_variance`] was not
+    /// enabled.
     #[must_use]
     pub fn sample_count_image(&self) -> Image {
+        self.stats_image(|st| [st.effective_count() as f32; 3])
+    }
+
+    fn stats_image(&self, f: impl Fn(&PixelStats) -> [f32; 3]) -> Image {
         let b = self.cropped_pixel_bounds;
         let pixels = match &self.stats {
             None => vec![[0.0; 3]; self.pixels.len()],
-            Some(stats) => stats.iter().map(|st| [st.n as f32; 3]).collect(),
+            Some(stats) => stats.iter().map(f).collect(),
         };
         Image {
             width: b.width() as usize,
@@ -556,13 +590,6 @@ impl FilmTile {
         let y = luminance(l);
         if y > self.max_sample_luminance {
             l *= self.max_sample_luminance / y;
-        }
-
-        if let Some(stats) = self.stats.as_mut() {
-            let p = p_film.floor().as_ivec2();
-            if self.pixel_bounds.contains(p) {
-                stats[self.pixel_bounds.offset(p)].add(l * sample_weight);
-            }
         }
 
         // Compute sample's raster bounds
@@ -615,6 +642,21 @@ impl FilmTile {
                     *sum += v * weight;
                 }
                 pixel.filter_weight_sum += filter_weight;
+            }
+        }
+
+        // Optionally accumulate the statistics behind Film::variance_image, in a separate pass
+        // so the loop above stays as it is
+        if let Some(stats) = self.stats.as_mut() {
+            let y = (l * sample_weight).to_array();
+            for (j, &iy) in ify[..ny].iter().enumerate() {
+                let row = (p0.y - self.pixel_bounds.min.y) as usize + j;
+                let base = row * width + (p0.x - self.pixel_bounds.min.x) as usize;
+                for (i, &ix) in ifx[..nx].iter().enumerate() {
+                    let filter_weight =
+                        self.filter_table[usize::from(iy) * FILTER_TABLE_WIDTH + usize::from(ix)];
+                    stats[base + i].add(filter_weight, y);
+                }
             }
         }
     }
@@ -853,14 +895,19 @@ mod tests {
                 );
             }
         }
-        assert_eq!(whole.sample_count_image(), split.sample_count_image());
-        assert_eq!(whole.sample_count_image().pixels[0], [3.0; 3]);
-        let (va, vb) = (whole.variance_image(), split.variance_image());
-        for (pa, pb) in va.pixels.iter().zip(&vb.pixels) {
-            for c in 0..3 {
-                assert!((pa[c] - pb[c]).abs() <= 1e-6 * pa[c].abs().max(1e-3));
+        // The f64 statistics are summed in a different order, so compare to rounding
+        let close = |a: &Image, b: &Image| {
+            for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
+                for c in 0..3 {
+                    assert!((pa[c] - pb[c]).abs() <= 1e-5 * pa[c].abs().max(1e-3), "{pa:?} {pb:?}");
+                }
             }
-        }
+        };
+        close(&whole.sample_count_image(), &split.sample_count_image());
+        close(&whole.variance_image(), &split.variance_image());
+        // 3 samples per pixel spread over a radius-1.5 gaussian: more effective samples than 3
+        let n0 = whole.sample_count_image().pixels[9 * 20 + 9][0];
+        assert!(n0 > 6.0 && n0 < 40.0, "{n0}");
     }
 
     #[test]
@@ -926,6 +973,51 @@ mod tests {
         let off = film(2, Filter::boxed(Vec2::splat(0.5)));
         assert!(!off.has_variance());
         assert!(off.variance_image().pixels.iter().all(|p| *p == [0.0; 3]));
+    }
+
+    /// The delta-method variance the film reports for a filter-weighted pixel must match the
+    /// spread of that pixel over many independent films, for a wide (gaussian) filter as for
+    /// the box filter. (The variance of the unweighted mean of the samples inside the pixel,
+    /// which the film once reported, is about 2.4x too large for this gaussian.)
+    #[test]
+    fn variance_matches_spread_over_independent_films() {
+        for filter in [
+            Filter::boxed(Vec2::splat(0.5)),
+            Filter::gaussian(Vec2::splat(2.0), 2.0),
+            Filter::mitchell(Vec2::splat(2.0), 1.0 / 3.0, 1.0 / 3.0),
+        ] {
+            let runs = 400;
+            let spp = 8;
+            let (px, py) = (4usize, 4usize);
+            let mut values = Vec::with_capacity(runs);
+            let mut reported = 0.0f64;
+            let mut rng = Lcg(11);
+            for _ in 0..runs {
+                let mut f = film(8, filter.clone()).with_variance(true);
+                let sb = f.sample_bounds();
+                let mut t = f.tile(sb);
+                for y in sb.min.y..sb.max.y {
+                    for x in sb.min.x..sb.max.x {
+                        for _ in 0..spp {
+                            let p = Vec2::new(x as f32 + rng.next(), y as f32 + rng.next());
+                            // A radiance that varies across the pixel and is noisy
+                            let l = 0.5 + p.x * 0.05 + if rng.next() < 0.3 { 2.0 } else { 0.0 };
+                            t.add_sample(p, Vec3::splat(l), 1.0);
+                        }
+                    }
+                }
+                f.merge_tile(t);
+                values.push(f64::from(f.image().get(px, py)[1]));
+                reported += f64::from(f.variance_image().get(px, py)[1]);
+            }
+            let mean = values.iter().sum::<f64>() / runs as f64;
+            let empirical =
+                values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (runs - 1) as f64;
+            let reported = reported / runs as f64;
+            // The sample variance of 400 values has a relative standard error of about 7%
+            let ratio = reported / empirical;
+            assert!((0.8..1.25).contains(&ratio), "{filter:?}: reported {reported:.4e}, spread {empirical:.4e}");
+        }
     }
 
     #[test]
