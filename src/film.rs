@@ -978,7 +978,7 @@ mod tests {
     /// The delta-method variance the film reports for a filter-weighted pixel must match the
     /// spread of that pixel over many independent films, for a wide (gaussian) filter as for
     /// the box filter. (The variance of the unweighted mean of the samples inside the pixel,
-    /// which the film once reported, is about 2.4x too large for this gaussian.)
+    /// which the film once reported, is about 3x that of the filtered pixel for this gaussian.)
     #[test]
     fn variance_matches_spread_over_independent_films() {
         for filter in [
