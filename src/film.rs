@@ -899,7 +899,10 @@ mod tests {
         let close = |a: &Image, b: &Image| {
             for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
                 for c in 0..3 {
-                    assert!((pa[c] - pb[c]).abs() <= 1e-5 * pa[c].abs().max(1e-3), "{pa:?} {pb:?}");
+                    assert!(
+                        (pa[c] - pb[c]).abs() <= 1e-5 * pa[c].abs().max(1e-3),
+                        "{pa:?} {pb:?}"
+                    );
                 }
             }
         };
@@ -1016,7 +1019,10 @@ mod tests {
             let reported = reported / runs as f64;
             // The sample variance of 400 values has a relative standard error of about 7%
             let ratio = reported / empirical;
-            assert!((0.8..1.25).contains(&ratio), "{filter:?}: reported {reported:.4e}, spread {empirical:.4e}");
+            assert!(
+                (0.8..1.25).contains(&ratio),
+                "{filter:?}: reported {reported:.4e}, spread {empirical:.4e}"
+            );
         }
     }
 

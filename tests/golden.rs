@@ -55,9 +55,20 @@ fn render(scene: &str) -> Render {
 }
 
 fn render_spp(scene: &str, spp: Option<u32>) -> Render {
-    let options = Options { variance: true, spp, outfile: Some("unused.exr".into()), ..Default::default() };
+    let options = Options {
+        variance: true,
+        spp,
+        outfile: Some("unused.exr".into()),
+        ..Default::default()
+    };
     let (mut setup, _) = api::load_scene(&repo(scene), options).unwrap_or_else(|d| {
-        panic!("{scene}: {}", d.iter().map(|d| d.to_string()).collect::<Vec<_>>().join("\n"))
+        panic!(
+            "{scene}: {}",
+            d.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        )
     });
     let stats = integrator::render(&mut setup, &Progress::default());
     let spp = setup.sampler.samples_per_pixel() as f32;
@@ -65,13 +76,23 @@ fn render_spp(scene: &str, spp: Option<u32>) -> Render {
     let counts = setup.film.sample_count_image();
     let mut pixel_variance = variance.clone();
     let mut sample_variance = variance;
-    for ((pv, sv), n) in pixel_variance.pixels.iter_mut().zip(&mut sample_variance.pixels).zip(&counts.pixels) {
+    for ((pv, sv), n) in pixel_variance
+        .pixels
+        .iter_mut()
+        .zip(&mut sample_variance.pixels)
+        .zip(&counts.pixels)
+    {
         for c in 0..3 {
             pv[c] *= spp;
             sv[c] *= n[c];
         }
     }
-    Render { image: setup.film.image(), pixel_variance, sample_variance, stats }
+    Render {
+        image: setup.film.image(),
+        pixel_variance,
+        sample_variance,
+        stats,
+    }
 }
 
 /// The noise model of a scene: per-pixel variances estimated by pbrt-rs at 256 spp and stored
@@ -94,15 +115,23 @@ fn reference_noise(scene: &str, name: &str) -> Noise {
             std::fs::create_dir_all(pixel_path.parent().unwrap()).unwrap();
             imageio::write_image(&pixel_path, &r.pixel_variance).unwrap();
             imageio::write_image(&sample_path, &r.sample_variance).unwrap();
-            eprintln!("blessed {} and {}", pixel_path.display(), sample_path.display());
+            eprintln!(
+                "blessed {} and {}",
+                pixel_path.display(),
+                sample_path.display()
+            );
             blessed.push(name.to_string());
         }
     }
     let read = |p: &Path| {
-        imageio::read_image(p)
-            .unwrap_or_else(|e| panic!("{e}: run the golden tests once with PBRT_RS_BLESS=1 to create it"))
+        imageio::read_image(p).unwrap_or_else(|e| {
+            panic!("{e}: run the golden tests once with PBRT_RS_BLESS=1 to create it")
+        })
     };
-    Noise { pixel_variance: read(&pixel_path), sample_variance: read(&sample_path) }
+    Noise {
+        pixel_variance: read(&pixel_path),
+        sample_variance: read(&sample_path),
+    }
 }
 
 fn golden(name: &str) -> Image {
@@ -119,7 +148,11 @@ fn save_failure(name: &str, ours: &Image, reference: &Image, z: Option<&Image>) 
     let dir = failure_dir(name);
     imageio::write_image(&dir.join("render.exr"), ours).unwrap();
     imageio::write_image(&dir.join("reference.exr"), reference).unwrap();
-    imageio::write_image(&dir.join("difference.exr"), &imgdiff::difference_image(ours, reference)).unwrap();
+    imageio::write_image(
+        &dir.join("difference.exr"),
+        &imgdiff::difference_image(ours, reference),
+    )
+    .unwrap();
     if let Some(z) = z {
         imageio::write_image(&dir.join("zscore.exr"), z).unwrap();
     }
@@ -127,8 +160,15 @@ fn save_failure(name: &str, ours: &Image, reference: &Image, z: Option<&Image>) 
 }
 
 fn assert_finite(name: &str, r: &Render) {
-    assert_eq!(r.stats.bad_samples, 0, "{name}: NaN/Inf samples (first at {:?})", r.stats.first_bad_pixel);
-    assert!(r.image.pixels.iter().flatten().all(|v| v.is_finite()), "{name}: non-finite pixel");
+    assert_eq!(
+        r.stats.bad_samples, 0,
+        "{name}: NaN/Inf samples (first at {:?})",
+        r.stats.first_bad_pixel
+    );
+    assert!(
+        r.image.pixels.iter().flatten().all(|v| v.is_finite()),
+        "{name}: non-finite pixel"
+    );
 }
 
 /// Fraction of pixels whose every channel is within `rel` of the reference.
@@ -137,7 +177,9 @@ fn fraction_equal(a: &Image, b: &Image, rel: f32) -> f64 {
         .pixels
         .iter()
         .zip(&b.pixels)
-        .filter(|(p, q)| (0..3).all(|c| (p[c] - q[c]).abs() <= rel * p[c].abs().max(q[c].abs()) + 1e-6))
+        .filter(|(p, q)| {
+            (0..3).all(|c| (p[c] - q[c]).abs() <= rel * p[c].abs().max(q[c].abs()) + 1e-6)
+        })
         .count();
     ok as f64 / a.pixels.len() as f64
 }
@@ -150,7 +192,11 @@ fn check_deterministic(scene: &str, reference: &str) {
     let frac = fraction_equal(&r.image, &g, 1e-3);
     if frac < 0.995 {
         let dir = save_failure(reference, &r.image, &g, None);
-        panic!("{scene}: only {:.3}% of pixels equal pbrt-v3's within 1e-3 (see {})", frac * 100.0, dir.display());
+        panic!(
+            "{scene}: only {:.3}% of pixels equal pbrt-v3's within 1e-3 (see {})",
+            frac * 100.0,
+            dir.display()
+        );
     }
 }
 
@@ -187,7 +233,10 @@ struct Verdict {
 /// The statistical checks of a noisy image `ours` rendered at `spp` against a 1024-spp
 /// `reference`, with the noise model of the scene (see the module comment).
 fn statistical_check(ours: &Image, noise: &Noise, reference: &Image, spp: u32) -> Verdict {
-    assert_eq!((ours.width, ours.height), (reference.width, reference.height));
+    assert_eq!(
+        (ours.width, ours.height),
+        (reference.width, reference.height)
+    );
     let n = ours.pixels.len();
     let scale = 1.0 / spp as f64 + 1.0 / REFERENCE_SPP;
     let mut problems = Vec::new();
@@ -199,7 +248,10 @@ fn statistical_check(ours: &Image, noise: &Noise, reference: &Image, spp: u32) -
     for i in 0..n {
         let mut pass = true;
         for c in 0..3 {
-            let (a, b) = (f64::from(ours.pixels[i][c]), f64::from(reference.pixels[i][c]));
+            let (a, b) = (
+                f64::from(ours.pixels[i][c]),
+                f64::from(reference.pixels[i][c]),
+            );
             let sd = (f64::from(noise.pixel_variance.pixels[i][c]) * scale).sqrt();
             let d = (a - b).abs();
             z_image.pixels[i][c] = if sd > 0.0 { (d / sd) as f32 } else { 0.0 };
@@ -221,7 +273,8 @@ fn statistical_check(ours: &Image, noise: &Noise, reference: &Image, spp: u32) -
     let mut biased_blocks = 0;
     for block in BLOCK_SIZES {
         let (bw, bh) = (ours.width / block, ours.height / block);
-        let z_block = inverse_normal_two_sided(sidak(ALPHA / BLOCK_SIZES.len() as f64, (bw * bh).max(1)));
+        let z_block =
+            inverse_normal_two_sided(sidak(ALPHA / BLOCK_SIZES.len() as f64, (bw * bh).max(1)));
         let mut biased = Vec::new();
         for by in 0..bh {
             for bx in 0..bw {
@@ -243,14 +296,28 @@ fn statistical_check(ours: &Image, noise: &Noise, reference: &Image, spp: u32) -
 
     // The whole image's mean
     let z_global = inverse_normal_two_sided(ALPHA);
-    let global = mean_test(ours, noise, reference, scale, z_global, 0..ours.width, 0..ours.height);
+    let global = mean_test(
+        ours,
+        noise,
+        reference,
+        scale,
+        z_global,
+        0..ours.width,
+        0..ours.height,
+    );
     if (global.0 - global.1).abs() > global.2 {
         problems.push(format!(
             "image mean {:.6} differs from the reference's {:.6} by more than {:.2e} (|z| > {z_global:.2})",
             global.0, global.1, global.2
         ));
     }
-    Verdict { problems, pixel_pass_fraction, biased_blocks, global, z_image }
+    Verdict {
+        problems,
+        pixel_pass_fraction,
+        biased_blocks,
+        global,
+        z_image,
+    }
 }
 
 /// Means of `ours` and `reference` over a rectangle of pixels and the three channels, and the
@@ -309,13 +376,16 @@ fn inverse_normal_two_sided(p: f64) -> f64 {
 fn erfc(x: f64) -> f64 {
     let z = x.abs();
     let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t * (-z * z - 1.26551223
-        + t * (1.00002368
-            + t * (0.37409196
-                + t * (0.09678418
-                    + t * (-0.18628806
-                        + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-        .exp();
+    let r = t
+        * (-z * z - 1.26551223
+            + t * (1.00002368
+                + t * (0.37409196
+                    + t * (0.09678418
+                        + t * (-0.18628806
+                            + t * (0.27886807
+                                + t * (-1.13520398
+                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+            .exp();
     if x >= 0.0 {
         r
     } else {
@@ -341,14 +411,24 @@ fn check_noisy(scene: &str, pbrt_same_spp: &str, reference: &str, spp: u32) {
     let theirs = imgdiff::diff(&pbrt, &reference_img).unwrap();
     let mut verdict = statistical_check(&r.image, &noise, &reference_img, spp);
     if ours.rel_mse > 1.1 * theirs.rel_mse {
-        verdict.problems.push(format!("relMSE {:.4e} > 1.1 x pbrt-v3's {:.4e}", ours.rel_mse, theirs.rel_mse));
+        verdict.problems.push(format!(
+            "relMSE {:.4e} > 1.1 x pbrt-v3's {:.4e}",
+            ours.rel_mse, theirs.rel_mse
+        ));
     }
     if (ours.mean_ratio - 1.0).abs() > 0.01 {
-        verdict.problems.push(format!("mean ratio {:.4} to the reference", ours.mean_ratio));
+        verdict.problems.push(format!(
+            "mean ratio {:.4} to the reference",
+            ours.mean_ratio
+        ));
     }
     if !verdict.problems.is_empty() {
         let dir = save_failure(reference, &r.image, &reference_img, Some(&verdict.z_image));
-        panic!("{scene}: {} (see {})", verdict.problems.join("; "), dir.display());
+        panic!(
+            "{scene}: {} (see {})",
+            verdict.problems.join("; "),
+            dir.display()
+        );
     }
     eprintln!(
         "{scene}: relMSE {:.4e} (pbrt-v3 {:.4e}), mean ratio {:.5}, z-test {:.3}%",
@@ -362,10 +442,30 @@ fn check_noisy(scene: &str, pbrt_same_spp: &str, reference: &str, spp: u32) {
 /// The noisy scenes: scene file, its pbrt-v3 image at the scene's sample count, the 1024-spp
 /// reference, and which other pbrt-v3 sample counts exist for it.
 const NOISY: [(&str, &str, &str, &[u32]); 4] = [
-    ("scenes/synthetic/b_area_soft_16.pbrt", "synthetic/b_area_soft_16.exr", "synthetic/b_area_soft_1024.exr", &[16, 64]),
-    ("scenes/synthetic/c_mirror_floor_16.pbrt", "synthetic/c_mirror_floor_16.exr", "synthetic/c_mirror_floor_1024.exr", &[16, 64]),
-    ("scenes/synthetic/d_cornell_16.pbrt", "synthetic/d_cornell_16.exr", "synthetic/d_cornell_1024.exr", &[16, 64]),
-    ("scenes/dragon-mirror.pbrt", "dragon-mirror_16.exr", "dragon-mirror_1024.exr", &[16, 64]),
+    (
+        "scenes/synthetic/b_area_soft_16.pbrt",
+        "synthetic/b_area_soft_16.exr",
+        "synthetic/b_area_soft_1024.exr",
+        &[16, 64],
+    ),
+    (
+        "scenes/synthetic/c_mirror_floor_16.pbrt",
+        "synthetic/c_mirror_floor_16.exr",
+        "synthetic/c_mirror_floor_1024.exr",
+        &[16, 64],
+    ),
+    (
+        "scenes/synthetic/d_cornell_16.pbrt",
+        "synthetic/d_cornell_16.exr",
+        "synthetic/d_cornell_1024.exr",
+        &[16, 64],
+    ),
+    (
+        "scenes/dragon-mirror.pbrt",
+        "dragon-mirror_16.exr",
+        "dragon-mirror_1024.exr",
+        &[16, 64],
+    ),
 ];
 
 /// The statistical checks must accept what they are meant to accept: pbrt-v3's own renders at
@@ -390,8 +490,17 @@ fn calibration_accepts_pbrt_v3s_own_renders() {
                 v.global.2
             );
             if !v.problems.is_empty() {
-                let dir = save_failure(&format!("calibration_{name}"), &img, &reference_img, Some(&v.z_image));
-                failures.push(format!("{name}: {} (see {})", v.problems.join("; "), dir.display()));
+                let dir = save_failure(
+                    &format!("calibration_{name}"),
+                    &img,
+                    &reference_img,
+                    Some(&v.z_image),
+                );
+                failures.push(format!(
+                    "{name}: {} (see {})",
+                    v.problems.join("; "),
+                    dir.display()
+                ));
             }
         }
     }
@@ -401,13 +510,29 @@ fn calibration_accepts_pbrt_v3s_own_renders() {
         let name = reference.replace("_1024.exr", "_4.exr");
         let noise = reference_noise(scene, &noise_name(reference));
         let v = statistical_check(&golden(&name), &noise, &golden(reference), 4);
-        eprintln!("pbrt-v3 {name} (not asserted): {}", if v.problems.is_empty() { "accepted".into() } else { v.problems.join("; ") });
+        eprintln!(
+            "pbrt-v3 {name} (not asserted): {}",
+            if v.problems.is_empty() {
+                "accepted".into()
+            } else {
+                v.problems.join("; ")
+            }
+        );
     }
-    assert!(failures.is_empty(), "pbrt-v3's own renders rejected:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "pbrt-v3's own renders rejected:\n{}",
+        failures.join("\n")
+    );
 }
 
 fn region_mean_all(img: &Image) -> f64 {
-    img.pixels.iter().flatten().map(|&v| f64::from(v)).sum::<f64>() / (img.pixels.len() * 3) as f64
+    img.pixels
+        .iter()
+        .flatten()
+        .map(|&v| f64::from(v))
+        .sum::<f64>()
+        / (img.pixels.len() * 3) as f64
 }
 
 /// The statistical checks must reject a biased image: pbrt-v3's own 16-spp render
@@ -419,8 +544,19 @@ fn calibration_rejects_injected_bias() {
         let noise = reference_noise(scene, &noise_name(reference));
         let reference_img = golden(reference);
         let img = golden(same_spp);
-        let spp: u32 = same_spp.trim_end_matches(".exr").rsplit('_').next().unwrap().parse().unwrap();
-        assert!(statistical_check(&img, &noise, &reference_img, spp).problems.is_empty(), "{same_spp}");
+        let spp: u32 = same_spp
+            .trim_end_matches(".exr")
+            .rsplit('_')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            statistical_check(&img, &noise, &reference_img, spp)
+                .problems
+                .is_empty(),
+            "{same_spp}"
+        );
 
         let mut scaled = img.clone();
         scaled.pixels.iter_mut().flatten().for_each(|v| *v *= 1.03);
@@ -436,7 +572,11 @@ fn calibration_rejects_injected_bias() {
             let mut sum = 0.0f64;
             for y in y0..y0 + 32 {
                 for x in x0..x0 + 32 {
-                    sum += reference_img.get(x, y).iter().map(|&v| f64::from(v)).sum::<f64>();
+                    sum += reference_img
+                        .get(x, y)
+                        .iter()
+                        .map(|&v| f64::from(v))
+                        .sum::<f64>();
                 }
             }
             sum / (32.0 * 32.0 * 3.0)
@@ -446,14 +586,26 @@ fn calibration_rejects_injected_bias() {
         let lit = |x0: usize, y0: usize| {
             (y0..y0 + 32)
                 .flat_map(|y| (x0..x0 + 32).map(move |x| (x, y)))
-                .filter(|&(x, y)| reference_img.get(x, y).iter().all(|&v| f64::from(v) > 0.1 * image_mean))
+                .filter(|&(x, y)| {
+                    reference_img
+                        .get(x, y)
+                        .iter()
+                        .all(|&v| f64::from(v) > 0.1 * image_mean)
+                })
                 .count()
         };
-        let key = |x: usize, y: usize| (std::cmp::Reverse(lit(x, y)), (region_mean(x, y) - image_mean).abs());
+        let key = |x: usize, y: usize| {
+            (
+                std::cmp::Reverse(lit(x, y)),
+                (region_mean(x, y) - image_mean).abs(),
+            )
+        };
         let mut best: Option<(usize, usize)> = None;
         for y in (0..=img.height - 32).step_by(32) {
             for x in (0..=img.width - 32).step_by(32) {
-                if best.is_none_or(|(bx, by)| key(x, y).partial_cmp(&key(bx, by)) == Some(std::cmp::Ordering::Less)) {
+                if best.is_none_or(|(bx, by)| {
+                    key(x, y).partial_cmp(&key(bx, by)) == Some(std::cmp::Ordering::Less)
+                }) {
                     best = Some((x, y));
                 }
             }
@@ -463,29 +615,59 @@ fn calibration_rejects_injected_bias() {
         let mut shifted = img.clone();
         for y in y0..y0 + 32 {
             for x in x0..x0 + 32 {
-                shifted.pixels[y * img.width + x].iter_mut().for_each(|v| *v += offset);
+                shifted.pixels[y * img.width + x]
+                    .iter_mut()
+                    .for_each(|v| *v += offset);
             }
         }
         let v = statistical_check(&shifted, &noise, &reference_img, spp);
         let scale = 1.0 / spp as f64 + 1.0 / REFERENCE_SPP;
-        let (a, b, tol) = mean_test(&img, &noise, &reference_img, scale, 1.0, x0..x0 + 32, y0..y0 + 32);
-        eprintln!("  region: unbiased mean {a:.4e}, reference {b:.4e}, standard error {:.2}%", 100.0 * (tol - rounding_tolerance(a, b)) / b);
-        eprintln!("{same_spp} + {offset:.4} in the 32x32 region at ({x0}, {y0}): {}", v.problems.join("; "));
+        let (a, b, tol) = mean_test(
+            &img,
+            &noise,
+            &reference_img,
+            scale,
+            1.0,
+            x0..x0 + 32,
+            y0..y0 + 32,
+        );
+        eprintln!(
+            "  region: unbiased mean {a:.4e}, reference {b:.4e}, standard error {:.2}%",
+            100.0 * (tol - rounding_tolerance(a, b)) / b
+        );
+        eprintln!(
+            "{same_spp} + {offset:.4} in the 32x32 region at ({x0}, {y0}): {}",
+            v.problems.join("; ")
+        );
         if v.problems.is_empty() {
-            missed.push(format!("{same_spp} with +{offset} in ({x0}, {y0})-({}, {})", x0 + 32, y0 + 32));
+            missed.push(format!(
+                "{same_spp} with +{offset} in ({x0}, {y0})-({}, {})",
+                x0 + 32,
+                y0 + 32
+            ));
         }
     }
-    assert!(missed.is_empty(), "biased images accepted: {}", missed.join(", "));
+    assert!(
+        missed.is_empty(),
+        "biased images accepted: {}",
+        missed.join(", ")
+    );
 }
 
 #[test]
 fn point_shadow_halton_box_equals_pbrt_v3() {
-    check_deterministic("scenes/synthetic/a_point_shadow_16.pbrt", "synthetic/a_point_shadow_16.exr");
+    check_deterministic(
+        "scenes/synthetic/a_point_shadow_16.pbrt",
+        "synthetic/a_point_shadow_16.exr",
+    );
 }
 
 #[test]
 fn point_shadow_random_box_equals_pbrt_v3() {
-    check_deterministic("scenes/synthetic/a_point_shadow-random-box_16.pbrt", "synthetic/a_point_shadow-random-box_16.exr");
+    check_deterministic(
+        "scenes/synthetic/a_point_shadow-random-box_16.pbrt",
+        "synthetic/a_point_shadow-random-box_16.exr",
+    );
 }
 
 #[test]
@@ -506,32 +688,58 @@ fn point_shadow_halton_gaussian_equals_pbrt_v3() {
 
 #[test]
 fn point_light_placed_by_ctm_equals_pbrt_v3() {
-    check_deterministic("scenes/synthetic/f_pointlight_ctm_4.pbrt", "synthetic/f_pointlight_ctm_4.exr");
+    check_deterministic(
+        "scenes/synthetic/f_pointlight_ctm_4.pbrt",
+        "synthetic/f_pointlight_ctm_4.exr",
+    );
 }
 
 #[test]
 fn stress_scales_equal_pbrt_v3() {
     for s in ["tiny", "unit", "huge"] {
-        check_deterministic(&format!("scenes/synthetic/e_stress_{s}_4.pbrt"), &format!("synthetic/e_stress_{s}_4.exr"));
+        check_deterministic(
+            &format!("scenes/synthetic/e_stress_{s}_4.pbrt"),
+            &format!("synthetic/e_stress_{s}_4.exr"),
+        );
     }
 }
 
 #[test]
 fn area_soft_shadows_match_pbrt_v3_accuracy() {
-    check_noisy("scenes/synthetic/b_area_soft_16.pbrt", "synthetic/b_area_soft_16.exr", "synthetic/b_area_soft_1024.exr", 16);
+    check_noisy(
+        "scenes/synthetic/b_area_soft_16.pbrt",
+        "synthetic/b_area_soft_16.exr",
+        "synthetic/b_area_soft_1024.exr",
+        16,
+    );
 }
 
 #[test]
 fn mirror_floor_matches_pbrt_v3_accuracy() {
-    check_noisy("scenes/synthetic/c_mirror_floor_16.pbrt", "synthetic/c_mirror_floor_16.exr", "synthetic/c_mirror_floor_1024.exr", 16);
+    check_noisy(
+        "scenes/synthetic/c_mirror_floor_16.pbrt",
+        "synthetic/c_mirror_floor_16.exr",
+        "synthetic/c_mirror_floor_1024.exr",
+        16,
+    );
 }
 
 #[test]
 fn cornell_mirror_sphere_matches_pbrt_v3_accuracy() {
-    check_noisy("scenes/synthetic/d_cornell_16.pbrt", "synthetic/d_cornell_16.exr", "synthetic/d_cornell_1024.exr", 16);
+    check_noisy(
+        "scenes/synthetic/d_cornell_16.pbrt",
+        "synthetic/d_cornell_16.exr",
+        "synthetic/d_cornell_1024.exr",
+        16,
+    );
 }
 
 #[test]
 fn showcase_dragon_matches_pbrt_v3_accuracy() {
-    check_noisy("scenes/dragon-mirror.pbrt", "dragon-mirror_16.exr", "dragon-mirror_1024.exr", 16);
+    check_noisy(
+        "scenes/dragon-mirror.pbrt",
+        "dragon-mirror_16.exr",
+        "dragon-mirror_1024.exr",
+        16,
+    );
 }
