@@ -114,6 +114,7 @@ impl SceneBuilder {
             None,
             &ParamSet::default(),
             &Textures::default(),
+            None,
             &mut Vec::new(),
         );
         materials.push(default.expect("matte is always made"));
@@ -314,7 +315,12 @@ impl SceneBuilder {
             self.integrator
                 .take()
                 .unwrap_or(("path".into(), ParamSet::default(), unknown.clone()));
-        if iname != "whitted" {
+        if iloc.is_unknown() {
+            self.warn(
+                &iloc,
+                "no Integrator directive; pbrt-v3's default \"path\" is not supported, rendering with \"whitted\"",
+            );
+        } else if iname != "whitted" {
             self.warn(
                 &iloc,
                 format!("integrator \"{iname}\" is not supported; rendering with \"whitted\""),
@@ -554,7 +560,7 @@ impl SceneBuilder {
             }
             "trianglemesh" => match self.triangle_mesh_from_params(params, loc) {
                 Some((indices, p, n, s, uv)) => {
-                    self.mesh_shapes(&o2w, reverse, indices, p, n, s, uv)
+                    self.mesh_shapes(&o2w, reverse, indices, p, n, s, uv, loc)
                 }
                 None => Vec::new(),
             },
@@ -590,6 +596,7 @@ impl SceneBuilder {
                             mesh.normals,
                             None,
                             mesh.uvs,
+                            loc,
                         )
                     }
                     Err(e) => {
@@ -704,10 +711,28 @@ impl SceneBuilder {
         n: Option<Vec<Vec3>>,
         s: Option<Vec<Vec3>>,
         uv: Option<Vec<Vec2>>,
+        loc: &Loc,
     ) -> Vec<Shape> {
         if let Some(i) = p.iter().position(|v| !v.is_finite()) {
-            let loc = Loc::unknown();
-            self.warn(&loc, format!("mesh vertex {i} is not finite"));
+            self.warn(loc, format!("mesh vertex {i} is not finite"));
+        }
+        // Zero-area triangles are never hit; say so rather than drop them silently.
+        let degenerate = indices
+            .chunks_exact(3)
+            .filter(|t| {
+                let [a, b, c] = [t[0], t[1], t[2]].map(|i| p[i as usize]);
+                let area2 = (b - a).cross(c - a).length_squared();
+                !(area2 > 0.0 && area2.is_finite())
+            })
+            .count();
+        if degenerate > 0 {
+            self.warn(
+                loc,
+                format!(
+                    "{degenerate} of {} triangles are degenerate (zero area) and will never be hit",
+                    indices.len() / 3
+                ),
+            );
         }
         let mesh = Arc::new(TriangleMesh::new(o2w, reverse, indices, p, n, s, uv));
         (0..mesh.triangle_count() as u32)
@@ -734,6 +759,7 @@ impl SceneBuilder {
             Some(shape_params),
             &current.params,
             &self.gs.textures,
+            None,
             &mut diags,
         );
         for d in diags {
@@ -748,9 +774,9 @@ impl SceneBuilder {
         }
     }
 
-    fn new_material(&mut self, name: &str, params: &ParamSet) -> u32 {
+    fn new_material(&mut self, name: &str, params: &ParamSet, loc: &Loc) -> u32 {
         let mut diags = Vec::new();
-        let m = make_material(name, None, params, &self.gs.textures, &mut diags);
+        let m = make_material(name, None, params, &self.gs.textures, Some(loc), &mut diags);
         for d in diags {
             self.report(d);
         }
@@ -872,13 +898,21 @@ impl MaterialParams<'_> {
 }
 
 /// pbrt-v3 `MakeMaterial`: `None` for `""`/`"none"`/`"interface"` (no surface scattering).
+///
+/// `directive` is the location of the `Material`/`MakeNamedMaterial` directive: warnings about
+/// the material itself (unknown type, unused parameters) are reported there. It is `None` when a
+/// shape's parameters re-create an already reported material, so they are not reported twice.
 fn make_material(
     name: &str,
     geom: Option<&ParamSet>,
     mat: &ParamSet,
     textures: &Textures,
+    directive: Option<&Loc>,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Material> {
+    // Warnings about the material itself, kept only when `directive` is given.
+    let mut name_diags = Vec::new();
+    let directive_loc = directive.cloned().unwrap_or_else(Loc::unknown);
     let mut mp = MaterialParams {
         geom,
         mat,
@@ -912,7 +946,7 @@ fn make_material(
                     .or_else(|| mat.loc_of("vroughness"))
                     .cloned()
                     .unwrap_or_else(Loc::unknown);
-                mp.diags.push(Diagnostic::warning(
+                name_diags.push(Diagnostic::warning(
                     &loc,
                     "rough glass is not supported; rendering it as smooth glass",
                 ));
@@ -923,13 +957,8 @@ fn make_material(
         }
         "plastic" | "metal" | "uber" | "substrate" | "translucent" | "disney" | "hair"
         | "fourier" | "kdsubsurface" | "subsurface" | "mix" => {
-            let loc = mat
-                .iter()
-                .next()
-                .map(|p| p.loc.clone())
-                .unwrap_or_else(Loc::unknown);
-            mp.diags.push(Diagnostic::warning(
-                &loc,
+            name_diags.push(Diagnostic::warning(
+                &directive_loc,
                 format!("material \"{name}\" is not supported by pbrt-rs; using \"matte\" with its \"Kd\""),
             ));
             for p in mat.iter() {
@@ -941,13 +970,8 @@ fn make_material(
             }
         }
         _ => {
-            let loc = mat
-                .iter()
-                .next()
-                .map(|p| p.loc.clone())
-                .unwrap_or_else(Loc::unknown);
-            mp.diags.push(Diagnostic::warning(
-                &loc,
+            name_diags.push(Diagnostic::warning(
+                &directive_loc,
                 format!("Material \"{name}\" unknown. Using \"matte\"."),
             ));
             Material::Matte {
@@ -957,7 +981,10 @@ fn make_material(
         }
     };
     let _ = mat.find_texture("bumpmap");
-    diags.extend(mat.report_unused());
+    if directive.is_some() {
+        diags.extend(name_diags);
+        diags.extend(mat.report_unused());
+    }
     Some(material)
 }
 
@@ -1187,9 +1214,7 @@ impl ParserTarget for SceneBuilder {
     }
 
     fn world_end(&mut self, loc: &Loc) {
-        if !self.stack.is_empty() {
-            self.warn(loc, "Missing end to pbrtAttributeBegin()");
-        }
+        // The parser reports AttributeBegins left open (with their location).
         if self.current_instance.is_some() {
             self.warn(loc, "ObjectBegin without a matching ObjectEnd");
             self.current_instance = None;
@@ -1252,8 +1277,8 @@ impl ParserTarget for SceneBuilder {
         self.add_primitives(prims, lights, loc);
     }
 
-    fn material(&mut self, name: &str, params: ParamSet, _loc: &Loc) {
-        let index = self.new_material(name, &params);
+    fn material(&mut self, name: &str, params: ParamSet, loc: &Loc) {
+        let index = self.new_material(name, &params, loc);
         self.gs.material = MaterialInstance {
             name: name.to_string(),
             params: Arc::new(params),
@@ -1269,7 +1294,7 @@ impl ParserTarget for SceneBuilder {
                 "No parameter string \"type\" found in MakeNamedMaterial",
             );
         }
-        let index = self.new_material(&ty, &params);
+        let index = self.new_material(&ty, &params, loc);
         if self.gs.named_materials.contains_key(name) {
             self.warn(loc, format!("Named material \"{name}\" redefined."));
         }

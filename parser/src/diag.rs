@@ -160,7 +160,12 @@ impl fmt::Display for Diagnostic {
             Severity::Warning => "warning",
             Severity::Error => "error",
         };
-        write!(f, "{sev}: {}: {}", self.loc, self.message)?;
+        if self.loc.is_unknown() && self.loc.file.path.as_os_str() == "<unknown>" {
+            // Not from any file (defaults, command-line options): no location to show.
+            write!(f, "{sev}: {}", printable(&self.message))?;
+        } else {
+            write!(f, "{sev}: {}: {}", self.loc, printable(&self.message))?;
+        }
         if !self.loc.is_unknown() {
             let num = self.loc.line.to_string();
             let pad = " ".repeat(num.len());
@@ -176,6 +181,21 @@ impl fmt::Display for Diagnostic {
 
 impl std::error::Error for Diagnostic {}
 
+/// `s` with control characters (other than tab and newline) replaced by
+/// U+FFFD, so that a binary file cannot send escape sequences to the
+/// terminal. Each character maps to one character, keeping carets aligned.
+fn printable(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() && c != '\t' && c != '\n' {
+                '\u{FFFD}'
+            } else {
+                c
+            }
+        })
+        .collect()
+}
+
 /// Longest source excerpt shown under a message, in characters.
 const MAX_EXCERPT: usize = 100;
 
@@ -185,7 +205,7 @@ fn source_window(line: &str, col: usize) -> (String, String) {
     let col = col.max(1);
     let skip = col.saturating_sub(MAX_EXCERPT / 2);
     let mut rest = line.chars().skip(skip);
-    let shown: String = rest.by_ref().take(MAX_EXCERPT).collect();
+    let shown: String = printable(&rest.by_ref().take(MAX_EXCERPT).collect::<String>());
     let mut text = if skip > 0 {
         "...".to_string()
     } else {

@@ -73,18 +73,43 @@ fn string_run(i: &str) -> PResult<'_, &str> {
     take_till(|c| c == '"' || c == '\\' || c == '\n').parse(i)
 }
 
-/// Parses a whole word as an `f32`; `None` if it is not a number.
+/// Parses a whole word as a finite `f32`; `None` if it is not a number or
+/// does not fit (`1e999`). "inf" and "nan" are not numbers in pbrt scenes.
 pub(crate) fn parse_f32(w: &str) -> Option<f32> {
     // Fast path: with only digits, signs, '.' and 'e', std's parser accepts
     // exactly what nom's recognize_float does (no "inf"/"nan").
-    if w.bytes()
+    let v: Option<f32> = if w
+        .bytes()
         .all(|c| matches!(c, b'0'..=b'9' | b'.' | b'e' | b'E' | b'+' | b'-'))
     {
-        return w.parse().ok();
+        w.parse().ok()
+    } else {
+        match recognize_float::<&str, ()>(w) {
+            Ok(("", _)) => w.parse().ok(),
+            _ => None,
+        }
+    };
+    v.filter(|v| v.is_finite())
+}
+
+/// `w` cut to 40 characters for a message (garbage can be megabytes long).
+pub(crate) fn shorten(w: &str) -> Cow<'_, str> {
+    match w.char_indices().nth(40) {
+        Some((i, _)) => Cow::Owned(format!("{}...", &w[..i])),
+        None => Cow::Borrowed(w),
     }
-    match recognize_float::<&str, ()>(w) {
-        Ok(("", _)) => w.parse().ok(),
-        _ => None,
+}
+
+/// Why `w` is not a number, for the error message.
+pub(crate) fn number_error(w: &str) -> String {
+    let shown = shorten(w);
+    let lower = w.trim_start_matches(['+', '-']).to_ascii_lowercase();
+    if matches!(lower.as_str(), "inf" | "infinity" | "nan") {
+        format!("\"{shown}\" is not allowed: numbers in a scene must be finite")
+    } else if matches!(recognize_float::<&str, ()>(w), Ok(("", _))) {
+        format!("number \"{shown}\" is out of range for a 32-bit float")
+    } else {
+        format!("malformed number \"{shown}\"")
     }
 }
 
@@ -182,6 +207,18 @@ impl Lexer {
             _ => {
                 // `word` cannot fail here: `first` is not a separator.
                 let len = word(rest).map_or(first.len_utf8(), |(_, w)| w.len());
+                // Refuse binary data rather than echo it as a directive name.
+                if let Some((i, c)) = rest[..len]
+                    .char_indices()
+                    .find(|&(_, c)| c.is_control() || c == '\u{FFFD}')
+                {
+                    let what = if c == '\u{FFFD}' {
+                        "invalid UTF-8".to_string()
+                    } else {
+                        format!("control character U+{:04X}", c as u32)
+                    };
+                    return Err((at + i, format!("{what} outside a string or comment; this does not look like a pbrt scene file")));
+                }
                 Token {
                     kind: TokKind::Word,
                     at,

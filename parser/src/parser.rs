@@ -132,8 +132,8 @@ impl<'t> Parser<'t> {
     fn describe(&self, t: &Token) -> String {
         let lx = &self.stack.last().expect("include stack is non-empty").lx;
         match t.kind {
-            TokKind::Str { .. } => format!("string \"{}\"", lx.text(t)),
-            _ => format!("\"{}\"", lx.text(t)),
+            TokKind::Str { .. } => format!("string \"{}\"", lexer::shorten(lx.text(t))),
+            _ => format!("\"{}\"", lexer::shorten(lx.text(t))),
         }
     }
 
@@ -143,7 +143,7 @@ impl<'t> Parser<'t> {
             if let Some(v) = lexer::parse_f32(self.lx().text(&t)) {
                 return Ok(v);
             }
-            let msg = format!("malformed number \"{}\"", self.lx().text(&t));
+            let msg = lexer::number_error(self.lx().text(&t));
             return Err(self.diag_at(t.at, true, msg));
         }
         let msg = format!(
@@ -486,7 +486,7 @@ impl<'t> Parser<'t> {
                 let msg = if lexer::parse_f32(name).is_some() {
                     format!("expected a directive, found number \"{name}\"")
                 } else {
-                    format!("unknown directive \"{name}\"")
+                    format!("unknown directive \"{}\"", lexer::shorten(name))
                 };
                 return Err(self.diag_at(tok.at, true, msg));
             }
@@ -653,7 +653,7 @@ impl<'t> Parser<'t> {
         let msg = if text.starts_with(|c: char| c.is_ascii_uppercase()) {
             format!("expected a parameter value, found \"{text}\" (a missing value before a directive?)")
         } else {
-            format!("malformed number \"{text}\"")
+            lexer::number_error(&text)
         };
         self.diag_at(t.at, true, msg)
     }
