@@ -4,12 +4,13 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use clap::Parser;
 use pbrt_rs::api::{self, Options};
+use pbrt_rs::film::Film;
 use pbrt_rs::integrator::{self, Progress, RenderStats};
 use pbrt_rs::{bench, imageio, imgdiff};
 
@@ -44,6 +45,9 @@ struct Cli {
     /// Also write a per-pixel variance estimate of the image (EXR) to this file.
     #[arg(long)]
     variance: Option<PathBuf>,
+    /// Write the image rendered so far every SECONDS seconds while rendering (pbrt-v4's option).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    write_partial_images: Option<f64>,
     /// Accepted for pbrt-v3 compatibility; has no effect.
     #[arg(long, short = 'v')]
     verbose: bool,
@@ -238,37 +242,61 @@ fn render_main(cli: Cli) -> ExitCode {
     let build_time = start.elapsed() - parse_time;
     let out_path = PathBuf::from(setup.film.filename());
     if let Err(e) = imageio::check_writable(&out_path) {
-        eprintln!(
-            "error: cannot write the output image {}: {e}",
-            out_path.display()
-        );
+        eprintln!("error: output image {e}; nothing rendered");
         return ExitCode::FAILURE;
     }
     if let Some(v) = &cli.variance {
         if let Err(e) = imageio::check_writable(v) {
-            eprintln!(
-                "error: cannot write the variance image {}: {e}",
-                v.display()
-            );
+            eprintln!("error: variance image {e}; nothing rendered");
             return ExitCode::FAILURE;
         }
     }
 
     let progress = Arc::new(Progress::default());
+    // From here on SIGINT/SIGTERM stop the render and the partial image is written.
+    let interrupt = Arc::new(AtomicI32::new(0));
+    if let Err(e) = install_interrupt_handler(progress.clone(), interrupt.clone(), cli.quiet) {
+        eprintln!("warning: cannot catch SIGINT/SIGTERM ({e}); an interrupted render is lost");
+    }
     let show_progress = !cli.quiet && std::io::stderr().is_terminal();
     let reporter = show_progress.then(|| spawn_progress_bar(progress.clone()));
     let render_start = Instant::now();
-    let stats = integrator::render(&mut setup, &progress);
+    let stats = match cli.write_partial_images {
+        Some(secs) => {
+            let variance = cli.variance.clone();
+            let mut write = move |film: &Film| {
+                // Failures here are not fatal: the final write reports them.
+                let _ = film.write_image();
+                if let Some(v) = &variance {
+                    let _ = imageio::write_image(v, &film.variance_image());
+                }
+            };
+            integrator::render_with_partial(
+                &mut setup,
+                &progress,
+                Duration::from_secs_f64(secs),
+                &mut write,
+            )
+        }
+        None => integrator::render(&mut setup, &progress),
+    };
     let render_time = render_start.elapsed();
     progress.tiles_total.store(0, Ordering::Relaxed);
     if let Some(h) = reporter {
         let _ = h.join();
     }
 
-    let summary = match setup.film.write_image() {
-        Ok(s) => s,
+    let (written, summary) = match setup.film.write_image() {
+        Ok(s) => (out_path.clone(), s),
         Err(e) => {
+            // Never lose a finished render: try a rescue file before giving up.
             eprintln!("error: cannot write {}: {e}", out_path.display());
+            let rescue = rescue_path(&out_path);
+            let image = setup.film.image();
+            match imageio::write_image(&rescue, &image) {
+                Ok(_) => eprintln!("note: the image was saved as {}", rescue.display()),
+                Err(e2) => eprintln!("error: cannot save it as {} either: {e2}", rescue.display()),
+            }
             return ExitCode::FAILURE;
         }
     };
@@ -278,20 +306,73 @@ fn render_main(cli: Cli) -> ExitCode {
             return ExitCode::FAILURE;
         }
     }
+    let signal = interrupt.load(Ordering::SeqCst);
     if !cli.quiet {
         print_summary(
-            &out_path,
+            &written,
             parse_time,
             build_time,
             render_time,
             &stats,
             summary.clamped_pixels,
         );
+    } else if stats.partial {
+        eprintln!("wrote {} (partial: render interrupted)", written.display());
     }
     if stats.partial {
-        return ExitCode::FAILURE;
+        // 128 + signal number, the shell's convention (130 for SIGINT, 143 for SIGTERM).
+        let code = if signal > 0 { 128 + signal } else { 1 };
+        return ExitCode::from(code.clamp(1, 255) as u8);
     }
     ExitCode::SUCCESS
+}
+
+/// Parses `--write-partial-images`: a positive, finite number of seconds.
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v < 1e9 => Ok(v),
+        _ => Err(format!("\"{s}\" is not a positive number of seconds")),
+    }
+}
+
+/// Where a finished image goes when its own path cannot be written: the system's temporary
+/// directory, with the process id so that concurrent renders do not collide.
+fn rescue_path(out: &Path) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map_or_else(|| "pbrt".into(), |s| s.to_string_lossy().into_owned());
+    let ext = out
+        .extension()
+        .map_or_else(|| "exr".into(), |s| s.to_string_lossy().into_owned());
+    std::env::temp_dir().join(format!("{stem}-rescued-{}.{ext}", std::process::id()))
+}
+
+/// On the first SIGINT or SIGTERM, asks the render to stop (finished tiles are kept and the
+/// image is written as partial) and records the signal in `interrupt`; a second one exits at
+/// once, as users expect from a second Ctrl-C.
+fn install_interrupt_handler(
+    progress: Arc<Progress>,
+    interrupt: Arc<AtomicI32>,
+    quiet: bool,
+) -> std::io::Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])?;
+    std::thread::spawn(move || {
+        for sig in signals.forever() {
+            if interrupt.swap(sig, Ordering::SeqCst) != 0 {
+                eprintln!("\nerror: interrupted again; exiting without writing the image");
+                std::process::exit(128 + sig);
+            }
+            progress.cancel.store(true, Ordering::SeqCst);
+            if !quiet {
+                let name = if sig == SIGINT { "SIGINT" } else { "SIGTERM" };
+                eprintln!(
+                    "\n{name}: stopping; the tiles rendered so far will be written (interrupt again to quit at once)"
+                );
+            }
+        }
+    });
+    Ok(())
 }
 
 fn spawn_progress_bar(progress: Arc<Progress>) -> std::thread::JoinHandle<()> {
