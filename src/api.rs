@@ -47,6 +47,14 @@ pub struct Options {
     pub variance: bool,
 }
 
+/// Largest `samples per pixel * dimensions` of the samplers that precompute each pixel's
+/// samples (stratified, 02sequence, maxmindist): about 50 MB per sampler copy.
+const MAX_PRECOMPUTED_SAMPLES: i64 = 1 << 22;
+
+/// Deepest specular recursion accepted for `"integer maxdepth"`; the `pbrt-rs` command's
+/// render threads have stacks sized for it (the Whitted integrator recurses per bounce).
+pub const MAX_DEPTH: i32 = 10_000;
+
 /// Largest index count or vertex count accepted for one mesh.
 const MAX_MESH_ELEMENTS: usize = 1 << 31;
 
@@ -422,6 +430,42 @@ impl SceneBuilder {
             spp_override
                 .unwrap_or_else(|| params.find_one_int("pixelsamples", def as i32).max(1) as u32)
         };
+        // Pixel samplers precompute `spp * dimensions` samples for every pixel: refuse counts
+        // that cannot be held rather than abort on allocation.
+        let int = |n: &str, def: u32| i64::from(params.find_one_int(n, def as i32).max(1));
+        let precomputed = match name {
+            "stratified" => Some((
+                spp_override.map_or_else(
+                    || {
+                        int("xsamples", d::STRATIFIED_DEFAULT_X_SAMPLES)
+                            * int("ysamples", d::STRATIFIED_DEFAULT_Y_SAMPLES)
+                    },
+                    i64::from,
+                ),
+                int("dimensions", d::STRATIFIED_DEFAULT_DIMENSIONS),
+            )),
+            "lowdiscrepancy" | "02sequence" => Some((
+                i64::from(spp(d::ZERO_TWO_DEFAULT_PIXEL_SAMPLES)),
+                int("dimensions", d::ZERO_TWO_DEFAULT_DIMENSIONS),
+            )),
+            "maxmindist" => Some((
+                i64::from(spp(d::MAX_MIN_DIST_DEFAULT_PIXEL_SAMPLES)),
+                int("dimensions", d::MAX_MIN_DIST_DEFAULT_DIMENSIONS),
+            )),
+            _ => None,
+        };
+        if let Some((n, dims)) = precomputed {
+            // (Rounding up to a power of two at most doubles the count.)
+            if n.saturating_mul(dims) > MAX_PRECOMPUTED_SAMPLES {
+                self.error(
+                    loc,
+                    format!(
+                        "sampler \"{name}\" with {n} samples per pixel in {dims} dimensions needs more memory than pbrt-rs allows (at most {MAX_PRECOMPUTED_SAMPLES} samples times dimensions); use \"halton\", \"sobol\" or \"random\" for very high sample counts"
+                    ),
+                );
+                return Sampler::random(1, seed);
+            }
+        }
         let (sampler, warning) = match name {
             "halton" => {
                 let center = params
@@ -503,7 +547,16 @@ impl SceneBuilder {
         loc: &Loc,
         sample_bounds: Bounds2i,
     ) -> WhittedSettings {
-        let max_depth = params.find_one_int("maxdepth", 5);
+        let mut max_depth = params.find_one_int("maxdepth", 5);
+        if max_depth > MAX_DEPTH {
+            self.warn(
+                loc,
+                format!(
+                    "\"maxdepth\" {max_depth} is more than pbrt-rs supports; using {MAX_DEPTH}"
+                ),
+            );
+            max_depth = MAX_DEPTH;
+        }
         let mut pixel_bounds = sample_bounds;
         if let Some(pb) = params.find_ints("pixelbounds") {
             if pb.len() == 4 {

@@ -12,6 +12,7 @@ use clap::Parser;
 use pbrt_rs::api::{self, Options};
 use pbrt_rs::film::Film;
 use pbrt_rs::integrator::{self, Progress, RenderStats};
+use pbrt_rs::scene::RenderSetup;
 use pbrt_rs::{bench, imageio, imgdiff};
 
 /// Renders pbrt-v3 scene files with pbrt-v3's Whitted integrator.
@@ -190,15 +191,16 @@ fn bench_main(cli: BenchCli) -> ExitCode {
 
 fn render_main(cli: Cli) -> ExitCode {
     let start = Instant::now();
-    if let Some(n) = cli.nthreads {
-        let n = n.max(1);
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
-            eprintln!("error: cannot start {n} threads: {e}");
-            return ExitCode::FAILURE;
-        }
+    // The Whitted integrator recurses once per specular bounce: give render threads stacks
+    // deep enough for `api::MAX_DEPTH` bounces (only the pages used are committed).
+    let n = cli.nthreads.unwrap_or(0);
+    if let Err(e) = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .stack_size(RENDER_STACK_BYTES)
+        .build_global()
+    {
+        eprintln!("error: cannot start {n} threads: {e}");
+        return ExitCode::FAILURE;
     }
     let options = Options {
         outfile: cli.outfile.clone(),
@@ -261,7 +263,7 @@ fn render_main(cli: Cli) -> ExitCode {
     let show_progress = !cli.quiet && std::io::stderr().is_terminal();
     let reporter = show_progress.then(|| spawn_progress_bar(progress.clone()));
     let render_start = Instant::now();
-    let stats = match cli.write_partial_images {
+    let render = |setup: &mut RenderSetup| match cli.write_partial_images {
         Some(secs) => {
             let variance = cli.variance.clone();
             let mut write = move |film: &Film| {
@@ -272,13 +274,33 @@ fn render_main(cli: Cli) -> ExitCode {
                 }
             };
             integrator::render_with_partial(
-                &mut setup,
+                setup,
                 &progress,
                 Duration::from_secs_f64(secs),
                 &mut write,
             )
         }
-        None => integrator::render(&mut setup, &progress),
+        None => integrator::render(setup, &progress),
+    };
+    // Rendering runs on a thread with the same deep stack as the pool's (rayon may run tiles
+    // on the calling thread).
+    let stats = std::thread::scope(|scope| {
+        std::thread::Builder::new()
+            .name("render".into())
+            .stack_size(RENDER_STACK_BYTES)
+            .spawn_scoped(scope, || render(&mut setup))
+            .map(|h| h.join())
+    });
+    let stats = match stats {
+        Ok(Ok(stats)) => stats,
+        Ok(Err(_)) => {
+            eprintln!("error: the render failed (internal error; please report it)");
+            return ExitCode::FAILURE;
+        }
+        Err(e) => {
+            eprintln!("error: cannot start the render thread: {e}");
+            return ExitCode::FAILURE;
+        }
     };
     let render_time = render_start.elapsed();
     progress.tiles_total.store(0, Ordering::Relaxed);
@@ -326,6 +348,9 @@ fn render_main(cli: Cli) -> ExitCode {
     }
     ExitCode::SUCCESS
 }
+
+/// Stack size of render threads: room for `api::MAX_DEPTH` recursive bounces.
+const RENDER_STACK_BYTES: usize = 256 << 20;
 
 /// Parses `--write-partial-images`: a positive, finite number of seconds.
 fn parse_seconds(s: &str) -> Result<f64, String> {

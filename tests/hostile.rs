@@ -351,7 +351,31 @@ fn failed_scene_leaves_existing_image_alone() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
 }
 
+#[test]
+fn absurd_sample_count_refused_before_allocating() {
+    // 10^10 precomputed samples per pixel would need 160 GB.
+    refused(
+        "absurd_sampler.pbrt",
+        "absurd_sampler.pbrt:4:1",
+        "needs more memory than pbrt-rs allows",
+    );
+}
+
 // Warnings that still render
+
+#[test]
+fn absurd_maxdepth_inside_a_closed_mirror() {
+    // Every ray bounces to the limit: without a cap the recursion overflows the stack.
+    let dir = out_dir("absurd_maxdepth");
+    let out = dir.join("out.exr");
+    let (code, stderr) = run("absurd_maxdepth.pbrt", &out, &[]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.starts_with("warning: absurd_maxdepth.pbrt:4:1: \"maxdepth\" 1000000000 is more than pbrt-rs supports; using 10000"),
+        "{stderr}"
+    );
+    assert!(pbrt_rs::imageio::read_image(&out).is_ok());
+}
 
 #[test]
 fn attribute_begin_never_closed() {
