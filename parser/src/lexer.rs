@@ -391,9 +391,16 @@ mod tests {
         ] {
             assert_eq!(parse_f32(s), Some(v), "{s}");
         }
-        for s in ["1..0", "abc", "1e", "", "nan", "inf", "1,", "--1", "0x10"] {
+        for s in [
+            "1..0", "abc", "1e", "", "nan", "inf", "1,", "--1", "0x10", "1e999", "-1e39", "NaN",
+            "infinity",
+        ] {
             assert_eq!(parse_f32(s), None, "{s}");
         }
+        assert!(number_error("1e999").contains("out of range for a 32-bit float"));
+        assert!(number_error("-inf").contains("must be finite"));
+        assert!(number_error("1x").starts_with("malformed number"));
+        assert!(number_error(&"9".repeat(1000)).len() < 100);
         assert_eq!(parse_i32("42"), Some(42));
         assert_eq!(parse_i32("-7"), Some(-7));
         assert_eq!(parse_i32("2.9"), Some(2));

@@ -179,5 +179,28 @@ fn unused_param() {
 #[test]
 fn unknown_loc_prints_without_source() {
     let d = pbrt_parser::Diagnostic::error(&pbrt_parser::Loc::unknown(), "no scene file given");
-    assert_eq!(d.to_string(), "error: <unknown>: no scene file given");
+    assert_eq!(d.to_string(), "error: no scene file given");
+}
+
+#[test]
+fn non_finite_numbers() {
+    assert_eq!(
+        error("Translate 1 nan 0"),
+        "error: test.pbrt:1:13: \"nan\" is not allowed: numbers in a scene must be finite\n 1 | Translate 1 nan 0\n   |             ^"
+    );
+    assert_eq!(
+        error("Shape \"sphere\" \"float radius\" [-1e39]"),
+        "error: test.pbrt:1:32: number \"-1e39\" is out of range for a 32-bit float\n 1 | Shape \"sphere\" \"float radius\" [-1e39]\n   |                                ^"
+    );
+}
+
+#[test]
+fn binary_bytes_are_refused_and_not_echoed() {
+    let e = error("Shape\u{1b}[2J \"sphere\"");
+    assert_eq!(
+        e,
+        "error: test.pbrt:1:6: control character U+001B outside a string or comment; this does not look like a pbrt scene file\n 1 | Shape\u{fffd}[2J \"sphere\"\n   |      ^"
+    );
+    let e = error("WorldBegin\n\u{fffd}\u{fffd}");
+    assert!(e.starts_with("error: test.pbrt:2:1: invalid UTF-8"), "{e}");
 }

@@ -108,7 +108,7 @@ fn missing_scene_file() {
     let (res, _) = parse(std::path::Path::new("/nonexistent/scene.pbrt"));
     assert_eq!(
         res.unwrap_err(),
-        "error: <unknown>: cannot read scene file \"/nonexistent/scene.pbrt\": No such file or directory (os error 2)"
+        "error: cannot read scene file \"/nonexistent/scene.pbrt\": No such file or directory (os error 2)"
     );
 }
 
