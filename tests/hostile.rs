@@ -456,19 +456,29 @@ fn light_with_zero_power() {
 // Interrupted and partial renders
 
 #[cfg(unix)]
-fn interrupt_after(signal: &str, expected_code: i32) {
+fn interrupt_after(signal: &str, expected_code: i32, write_partial: bool) {
     let dir = out_dir(&format!("interrupt-{signal}"));
     let out = dir.join("partial.exr");
     let mut child = Command::new(BIN)
         .current_dir(hostile_dir())
         .args(["--nthreads", "1", "--spp", "4096", "-o"])
         .arg(&out)
+        .args(if write_partial {
+            &["--write-partial-images", "0.2"][..]
+        } else {
+            &[]
+        })
         .arg("long_render.pbrt")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(1500));
+    if write_partial {
+        // Progress images are already there, each written whole (temporary file + rename).
+        let img = pbrt_rs::imageio::read_image(&out).expect("a partial image during the render");
+        assert_eq!((img.width, img.height), (128, 128));
+    }
     let status = Command::new("kill")
         .arg(format!("-{signal}"))
         .arg(child.id().to_string())
@@ -500,13 +510,13 @@ fn interrupt_after(signal: &str, expected_code: i32) {
 #[cfg(unix)]
 #[test]
 fn sigint_writes_partial_image_and_exits_130() {
-    interrupt_after("INT", 130);
+    interrupt_after("INT", 130, false);
 }
 
 #[cfg(unix)]
 #[test]
-fn sigterm_writes_partial_image_and_exits_143() {
-    interrupt_after("TERM", 143);
+fn sigterm_with_write_partial_images_exits_143() {
+    interrupt_after("TERM", 143, true);
 }
 
 #[test]
