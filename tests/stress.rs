@@ -472,7 +472,7 @@ fn compare_with_pbrt_v3_stress_references() {
     // pbrt-v3's renders of scenes/synthetic/e_stress_*; the 1-spp scenes are deterministic
     // (stratified without jitter or the same seeds as pbrt-v3).
     for kind in ["unit", "tiny", "huge", "mixed"] {
-        for spp in [1, 4] {
+        for spp in [1, 4, 16] {
             let name = format!("e_stress_{kind}_{spp}");
             let text =
                 std::fs::read_to_string(repo(&format!("scenes/synthetic/{name}.pbrt"))).unwrap();
@@ -493,7 +493,8 @@ fn compare_with_pbrt_v3_stress_references() {
                 stats.bad_samples, d.rel_mse, d.mean_ratio
             );
             assert_eq!(stats.bad_samples, 0, "{name}");
-            assert!((d.mean_ratio - 1.0).abs() < 0.02, "{name}: mean differs");
+            assert!((d.mean_ratio - 1.0).abs() < 1e-3, "{name}: mean differs");
+            assert!(d.rel_mse < 1e-4, "{name}: relMSE {}", d.rel_mse);
         }
     }
 }
