@@ -535,3 +535,13 @@ fn write_partial_images_option() {
         );
     }
 }
+
+#[cfg(unix)]
+#[test]
+fn mesh_file_that_never_ends() {
+    refused(
+        "ply_dev_zero.pbrt",
+        "ply_dev_zero.pbrt:6:1",
+        "/dev/zero: cannot read PLY file: not a regular file",
+    );
+}

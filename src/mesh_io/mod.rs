@@ -32,6 +32,15 @@ mod ply;
 pub use obj::{read_obj, read_obj_bytes};
 pub use ply::{read_ply, read_ply_bytes};
 
+/// Reads a whole mesh file, refusing anything but a regular file (`/dev/zero` or a FIFO would
+/// be read forever).
+fn read_regular_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::other("not a regular file"));
+    }
+    std::fs::read(path)
+}
+
 /// An indexed triangle mesh as read from a file, in the file's own coordinate system.
 ///
 /// Invariants upheld by every loader here: `indices.len()` is a multiple of 3, every index is

@@ -17,7 +17,7 @@ use super::{MeshData, MeshError};
 /// A [`MeshError`] naming `path` when the file cannot be read or parsed, or has out-of-range
 /// indices or non-finite coordinates.
 pub fn read_obj(path: &Path) -> Result<MeshData, MeshError> {
-    let bytes = std::fs::read(path)
+    let bytes = super::read_regular_file(path)
         .map_err(|err| MeshError::new(path, format!("cannot read OBJ file: {err}")))?;
     read_obj_bytes(&bytes, path)
 }

@@ -16,7 +16,7 @@ use super::{MeshData, MeshError};
 /// # Errors
 /// A [`MeshError`] naming `path` when the file cannot be read or is not a valid PLY mesh.
 pub fn read_ply(path: &Path) -> Result<MeshData, MeshError> {
-    let bytes = std::fs::read(path)
+    let bytes = super::read_regular_file(path)
         .map_err(|err| MeshError::new(path, format!("cannot read PLY file: {err}")))?;
     read_ply_bytes(&bytes, path)
 }
