@@ -745,8 +745,9 @@ impl<'t> Parser<'t> {
     /// Reads a spectrum file relative to the scene file's directory.
     fn spectrum_file(&mut self, name: &str, loc: &Loc) -> SpectrumFile {
         let path = loc.dir().join(name);
-        let nums = std::fs::read_to_string(&path)
+        let nums = read_regular_file(&path)
             .map_err(|e| e.to_string())
+            .map(|b| String::from_utf8_lossy(&b).into_owned())
             .and_then(|t| {
                 lexer::parse_number_file(&t).ok_or_else(|| "not a list of numbers".to_string())
             });
