@@ -47,6 +47,14 @@ pub struct Options {
     pub variance: bool,
 }
 
+/// Largest `samples per pixel * dimensions` of the samplers that precompute each pixel's
+/// samples (stratified, 02sequence, maxmindist): about 50 MB per sampler copy.
+const MAX_PRECOMPUTED_SAMPLES: i64 = 1 << 22;
+
+/// Deepest specular recursion accepted for `"integer maxdepth"`; the `pbrt-rs` command's
+/// render threads have stacks sized for it (the Whitted integrator recurses per bounce).
+pub const MAX_DEPTH: i32 = 10_000;
+
 /// Largest index count or vertex count accepted for one mesh.
 const MAX_MESH_ELEMENTS: usize = 1 << 31;
 
@@ -114,9 +122,8 @@ impl SceneBuilder {
             None,
             &ParamSet::default(),
             &Textures::default(),
+            None,
             &mut Vec::new(),
-            &Loc::unknown(),
-            false,
         );
         materials.push(default.expect("matte is always made"));
         let gs = GraphicsState {
@@ -317,7 +324,10 @@ impl SceneBuilder {
                 .take()
                 .unwrap_or(("path".into(), ParamSet::default(), unknown.clone()));
         if iloc.is_unknown() {
-            self.warn(&iloc, "no Integrator directive (pbrt-v3's default is \"path\"); rendering with \"whitted\"");
+            self.warn(
+                &iloc,
+                "no Integrator directive; pbrt-v3's default \"path\" is not supported, rendering with \"whitted\"",
+            );
         } else if iname != "whitted" {
             self.warn(
                 &iloc,
@@ -420,6 +430,42 @@ impl SceneBuilder {
             spp_override
                 .unwrap_or_else(|| params.find_one_int("pixelsamples", def as i32).max(1) as u32)
         };
+        // Pixel samplers precompute `spp * dimensions` samples for every pixel: refuse counts
+        // that cannot be held rather than abort on allocation.
+        let int = |n: &str, def: u32| i64::from(params.find_one_int(n, def as i32).max(1));
+        let precomputed = match name {
+            "stratified" => Some((
+                spp_override.map_or_else(
+                    || {
+                        int("xsamples", d::STRATIFIED_DEFAULT_X_SAMPLES)
+                            * int("ysamples", d::STRATIFIED_DEFAULT_Y_SAMPLES)
+                    },
+                    i64::from,
+                ),
+                int("dimensions", d::STRATIFIED_DEFAULT_DIMENSIONS),
+            )),
+            "lowdiscrepancy" | "02sequence" => Some((
+                i64::from(spp(d::ZERO_TWO_DEFAULT_PIXEL_SAMPLES)),
+                int("dimensions", d::ZERO_TWO_DEFAULT_DIMENSIONS),
+            )),
+            "maxmindist" => Some((
+                i64::from(spp(d::MAX_MIN_DIST_DEFAULT_PIXEL_SAMPLES)),
+                int("dimensions", d::MAX_MIN_DIST_DEFAULT_DIMENSIONS),
+            )),
+            _ => None,
+        };
+        if let Some((n, dims)) = precomputed {
+            // (Rounding up to a power of two at most doubles the count.)
+            if n.saturating_mul(dims) > MAX_PRECOMPUTED_SAMPLES {
+                self.error(
+                    loc,
+                    format!(
+                        "sampler \"{name}\" with {n} samples per pixel in {dims} dimensions needs more memory than pbrt-rs allows (at most {MAX_PRECOMPUTED_SAMPLES} samples times dimensions); use \"halton\", \"sobol\" or \"random\" for very high sample counts"
+                    ),
+                );
+                return Sampler::random(1, seed);
+            }
+        }
         let (sampler, warning) = match name {
             "halton" => {
                 let center = params
@@ -501,7 +547,16 @@ impl SceneBuilder {
         loc: &Loc,
         sample_bounds: Bounds2i,
     ) -> WhittedSettings {
-        let max_depth = params.find_one_int("maxdepth", 5);
+        let mut max_depth = params.find_one_int("maxdepth", 5);
+        if max_depth > MAX_DEPTH {
+            self.warn(
+                loc,
+                format!(
+                    "\"maxdepth\" {max_depth} is more than pbrt-rs supports; using {MAX_DEPTH}"
+                ),
+            );
+            max_depth = MAX_DEPTH;
+        }
         let mut pixel_bounds = sample_bounds;
         if let Some(pb) = params.find_ints("pixelbounds") {
             if pb.len() == 4 {
@@ -567,7 +622,7 @@ impl SceneBuilder {
             }
             "trianglemesh" => match self.triangle_mesh_from_params(params, loc) {
                 Some((indices, p, n, s, uv)) => {
-                    self.mesh_shapes(&o2w, reverse, indices, p, n, s, uv)
+                    self.mesh_shapes(&o2w, reverse, indices, p, n, s, uv, loc)
                 }
                 None => Vec::new(),
             },
@@ -603,6 +658,7 @@ impl SceneBuilder {
                             mesh.normals,
                             None,
                             mesh.uvs,
+                            loc,
                         )
                     }
                     Err(e) => {
@@ -717,10 +773,28 @@ impl SceneBuilder {
         n: Option<Vec<Vec3>>,
         s: Option<Vec<Vec3>>,
         uv: Option<Vec<Vec2>>,
+        loc: &Loc,
     ) -> Vec<Shape> {
         if let Some(i) = p.iter().position(|v| !v.is_finite()) {
-            let loc = Loc::unknown();
-            self.warn(&loc, format!("mesh vertex {i} is not finite"));
+            self.warn(loc, format!("mesh vertex {i} is not finite"));
+        }
+        // Zero-area triangles are never hit; say so rather than drop them silently.
+        let degenerate = indices
+            .chunks_exact(3)
+            .filter(|t| {
+                let [a, b, c] = [t[0], t[1], t[2]].map(|i| p[i as usize]);
+                let area2 = (b - a).cross(c - a).length_squared();
+                !(area2 > 0.0 && area2.is_finite())
+            })
+            .count();
+        if degenerate > 0 {
+            self.warn(
+                loc,
+                format!(
+                    "{degenerate} of {} triangles are degenerate (zero area) and will never be hit",
+                    indices.len() / 3
+                ),
+            );
         }
         let mesh = Arc::new(TriangleMesh::new(o2w, reverse, indices, p, n, s, uv));
         (0..mesh.triangle_count() as u32)
@@ -747,9 +821,8 @@ impl SceneBuilder {
             Some(shape_params),
             &current.params,
             &self.gs.textures,
+            None,
             &mut diags,
-            &Loc::unknown(),
-            false,
         );
         for d in diags {
             self.report(d);
@@ -765,7 +838,7 @@ impl SceneBuilder {
 
     fn new_material(&mut self, name: &str, params: &ParamSet, loc: &Loc) -> u32 {
         let mut diags = Vec::new();
-        let m = make_material(name, None, params, &self.gs.textures, &mut diags, loc, true);
+        let m = make_material(name, None, params, &self.gs.textures, Some(loc), &mut diags);
         for d in diags {
             self.report(d);
         }
@@ -887,17 +960,21 @@ impl MaterialParams<'_> {
 }
 
 /// pbrt-v3 `MakeMaterial`: `None` for `""`/`"none"`/`"interface"` (no surface scattering).
-/// `loc` is the directive's, for warnings about the material type (given only when
-/// `warn_type`; shapes overriding a material's parameters do not repeat them).
+///
+/// `directive` is the location of the `Material`/`MakeNamedMaterial` directive: warnings about
+/// the material itself (unknown type, unused parameters) are reported there. It is `None` when a
+/// shape's parameters re-create an already reported material, so they are not reported twice.
 fn make_material(
     name: &str,
     geom: Option<&ParamSet>,
     mat: &ParamSet,
     textures: &Textures,
+    directive: Option<&Loc>,
     diags: &mut Vec<Diagnostic>,
-    loc: &Loc,
-    warn_type: bool,
 ) -> Option<Material> {
+    // Warnings about the material itself, kept only when `directive` is given.
+    let mut name_diags = Vec::new();
+    let directive_loc = directive.cloned().unwrap_or_else(Loc::unknown);
     let mut mp = MaterialParams {
         geom,
         mat,
@@ -925,9 +1002,14 @@ fn make_material(
             };
             let urough = mp.float("uroughness", 0.0);
             let vrough = mp.float("vroughness", 0.0);
-            if (urough != 0.0 || vrough != 0.0) && warn_type {
-                mp.diags.push(Diagnostic::warning(
-                    loc,
+            if urough != 0.0 || vrough != 0.0 {
+                let loc = mat
+                    .loc_of("uroughness")
+                    .or_else(|| mat.loc_of("vroughness"))
+                    .cloned()
+                    .unwrap_or_else(Loc::unknown);
+                name_diags.push(Diagnostic::warning(
+                    &loc,
                     "rough glass is not supported; rendering it as smooth glass",
                 ));
             }
@@ -937,12 +1019,10 @@ fn make_material(
         }
         "plastic" | "metal" | "uber" | "substrate" | "translucent" | "disney" | "hair"
         | "fourier" | "kdsubsurface" | "subsurface" | "mix" => {
-            if warn_type {
-                mp.diags.push(Diagnostic::warning(
-                    loc,
-                    format!("material \"{name}\" is not supported by pbrt-rs; using \"matte\" with its \"Kd\""),
-                ));
-            }
+            name_diags.push(Diagnostic::warning(
+                &directive_loc,
+                format!("material \"{name}\" is not supported by pbrt-rs; using \"matte\" with its \"Kd\""),
+            ));
             for p in mat.iter() {
                 p.mark_used();
             }
@@ -952,12 +1032,10 @@ fn make_material(
             }
         }
         _ => {
-            if warn_type {
-                mp.diags.push(Diagnostic::warning(
-                    loc,
-                    format!("Material \"{name}\" unknown. Using \"matte\"."),
-                ));
-            }
+            name_diags.push(Diagnostic::warning(
+                &directive_loc,
+                format!("Material \"{name}\" unknown. Using \"matte\"."),
+            ));
             Material::Matte {
                 kd: mp.spectrum("Kd", Vec3::splat(0.5)),
                 sigma: mp.float("sigma", 0.0),
@@ -965,7 +1043,10 @@ fn make_material(
         }
     };
     let _ = mat.find_texture("bumpmap");
-    diags.extend(mat.report_unused());
+    if directive.is_some() {
+        diags.extend(name_diags);
+        diags.extend(mat.report_unused());
+    }
     Some(material)
 }
 
@@ -1195,9 +1276,7 @@ impl ParserTarget for SceneBuilder {
     }
 
     fn world_end(&mut self, loc: &Loc) {
-        if !self.stack.is_empty() {
-            self.warn(loc, "Missing end to pbrtAttributeBegin()");
-        }
+        // The parser reports AttributeBegins left open (with their location).
         if self.current_instance.is_some() {
             self.warn(loc, "ObjectBegin without a matching ObjectEnd");
             self.current_instance = None;

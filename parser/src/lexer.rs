@@ -158,21 +158,46 @@ fn fast_f32(w: &[u8]) -> Option<f32> {
     Some(if neg { -v } else { v })
 }
 
-/// Parses a whole word as an `f32`; `None` if it is not a number.
+/// Parses a whole word as a finite `f32`; `None` if it is not a number or
+/// does not fit (`1e999`). "inf" and "nan" are not numbers in pbrt scenes.
 pub(crate) fn parse_f32(w: &str) -> Option<f32> {
     if let Some(v) = fast_f32(w.as_bytes()) {
         return Some(v);
     }
     // Fast path: with only digits, signs, '.' and 'e', std's parser accepts
     // exactly what nom's recognize_float does (no "inf"/"nan").
-    if w.bytes()
+    let v: Option<f32> = if w
+        .bytes()
         .all(|c| matches!(c, b'0'..=b'9' | b'.' | b'e' | b'E' | b'+' | b'-'))
     {
-        return w.parse().ok();
+        w.parse().ok()
+    } else {
+        match recognize_float::<&str, ()>(w) {
+            Ok(("", _)) => w.parse().ok(),
+            _ => None,
+        }
+    };
+    v.filter(|v| v.is_finite())
+}
+
+/// `w` cut to 40 characters for a message (garbage can be megabytes long).
+pub(crate) fn shorten(w: &str) -> Cow<'_, str> {
+    match w.char_indices().nth(40) {
+        Some((i, _)) => Cow::Owned(format!("{}...", &w[..i])),
+        None => Cow::Borrowed(w),
     }
-    match recognize_float::<&str, ()>(w) {
-        Ok(("", _)) => w.parse().ok(),
-        _ => None,
+}
+
+/// Why `w` is not a number, for the error message.
+pub(crate) fn number_error(w: &str) -> String {
+    let shown = shorten(w);
+    let lower = w.trim_start_matches(['+', '-']).to_ascii_lowercase();
+    if matches!(lower.as_str(), "inf" | "infinity" | "nan") {
+        format!("\"{shown}\" is not allowed: numbers in a scene must be finite")
+    } else if matches!(recognize_float::<&str, ()>(w), Ok(("", _))) {
+        format!("number \"{shown}\" is out of range for a 32-bit float")
+    } else {
+        format!("malformed number \"{shown}\"")
     }
 }
 
@@ -322,6 +347,18 @@ impl Lexer {
             _ => {
                 // `word` cannot fail here: `first` is not a separator.
                 let len = word(rest).map_or(first.len_utf8(), |(_, w)| w.len());
+                // Refuse binary data rather than echo it as a directive name.
+                if let Some((i, c)) = rest[..len]
+                    .char_indices()
+                    .find(|&(_, c)| c.is_control() || c == '\u{FFFD}')
+                {
+                    let what = if c == '\u{FFFD}' {
+                        "invalid UTF-8".to_string()
+                    } else {
+                        format!("control character U+{:04X}", c as u32)
+                    };
+                    return Err((at + i, format!("{what} outside a string or comment; this does not look like a pbrt scene file")));
+                }
                 Token {
                     kind: TokKind::Word,
                     at,
@@ -551,9 +588,16 @@ mod tests {
         ] {
             assert_eq!(parse_f32(s), Some(v), "{s}");
         }
-        for s in ["1..0", "abc", "1e", "", "nan", "inf", "1,", "--1", "0x10"] {
+        for s in [
+            "1..0", "abc", "1e", "", "nan", "inf", "1,", "--1", "0x10", "1e999", "-1e39", "NaN",
+            "infinity",
+        ] {
             assert_eq!(parse_f32(s), None, "{s}");
         }
+        assert!(number_error("1e999").contains("out of range for a 32-bit float"));
+        assert!(number_error("-inf").contains("must be finite"));
+        assert!(number_error("1x").starts_with("malformed number"));
+        assert!(number_error(&"9".repeat(1000)).len() < 100);
         assert_eq!(parse_i32("42"), Some(42));
         assert_eq!(parse_i32("-7"), Some(-7));
         assert_eq!(parse_i32("2.9"), Some(2));
