@@ -1,7 +1,9 @@
 //! Fuzz target: `read_ply_bytes` must never panic, and what it accepts must satisfy the
 //! `MeshData` invariants.
 //!
-//! `RUSTC_BOOTSTRAP=1 cargo fuzz run ply -- -max_total_time=300` from `fuzz_ply/`.
+//! `RUSTC_BOOTSTRAP=1 cargo fuzz run --fuzz-dir . ply corpus/ply seeds/ply seeds/ply-min -- -max_total_time=300`
+//! from `fuzz_ply/` (`--fuzz-dir .`, or cargo-fuzz picks the parser's `fuzz/`). `seeds/ply` are
+//! small hand-made and cut-down real meshes; `seeds/ply-min` the `cargo fuzz cmin` corpus.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
