@@ -13,6 +13,7 @@
 
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::rc::Rc;
 use std::sync::Arc;
 
 use glam::{IVec2, Mat4, Vec2, Vec3};
@@ -63,7 +64,7 @@ const MAX_MESH_ELEMENTS: usize = 1 << 31;
 #[derive(Clone, Debug)]
 struct MaterialInstance {
     name: String,
-    params: Arc<ParamSet>,
+    params: Rc<ParamSet>,
     /// Index into `SceneBuilder::materials`, or [`NO_MATERIAL`].
     index: u32,
 }
@@ -81,7 +82,7 @@ struct GraphicsState {
     material: MaterialInstance,
     named_materials: Arc<HashMap<String, MaterialInstance>>,
     textures: Arc<Textures>,
-    area_light: Option<(String, Arc<ParamSet>, Loc)>,
+    area_light: Option<(String, Rc<ParamSet>, Loc)>,
     reverse_orientation: bool,
 }
 
@@ -129,7 +130,7 @@ impl SceneBuilder {
         let gs = GraphicsState {
             material: MaterialInstance {
                 name: "matte".into(),
-                params: Arc::new(ParamSet::default()),
+                params: Rc::new(ParamSet::default()),
                 index: 0,
             },
             named_materials: Arc::default(),
@@ -1343,7 +1344,7 @@ impl ParserTarget for SceneBuilder {
         let index = self.new_material(name, &params, loc);
         self.gs.material = MaterialInstance {
             name: name.to_string(),
-            params: Arc::new(params),
+            params: Rc::new(params),
             index,
         };
     }
@@ -1362,7 +1363,7 @@ impl ParserTarget for SceneBuilder {
         }
         let inst = MaterialInstance {
             name: ty,
-            params: Arc::new(params),
+            params: Rc::new(params),
             index,
         };
         Arc::make_mut(&mut self.gs.named_materials).insert(name.to_string(), inst);
@@ -1501,7 +1502,7 @@ impl ParserTarget for SceneBuilder {
     }
 
     fn area_light_source(&mut self, name: &str, params: ParamSet, loc: &Loc) {
-        self.gs.area_light = Some((name.to_string(), Arc::new(params), loc.clone()));
+        self.gs.area_light = Some((name.to_string(), Rc::new(params), loc.clone()));
     }
 
     fn object_begin(&mut self, name: &str, loc: &Loc) {

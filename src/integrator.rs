@@ -182,6 +182,11 @@ impl Whitted<'_> {
         let pixel_bounds = setup.whitted.pixel_bounds;
         for y in bounds.min.y..bounds.max.y {
             for x in bounds.min.x..bounds.max.x {
+                // A cancelled render keeps the pixels finished so far
+                if cancel.load(Ordering::Relaxed) {
+                    stats.partial = true;
+                    return (film_tile, stats);
+                }
                 let pixel = IVec2::new(x, y);
                 sampler.start_pixel(pixel);
                 if x < pixel_bounds.min.x

@@ -30,7 +30,7 @@ pub fn is_black(s: Spectrum) -> bool {
 pub fn xyz_to_rgb(xyz: [f32; 3]) -> Spectrum {
     let [x, y, z] = xyz;
     Vec3::new(
-        3.240479 * x - 1.537150 * y - 0.498535 * z,
+        3.240479 * x - 1.53715 * y - 0.498535 * z,
         -0.969256 * x + 1.875991 * y + 0.041556 * z,
         0.055648 * x - 0.204043 * y + 1.057311 * z,
     )
@@ -143,7 +143,7 @@ pub fn blackbody_rgb(temperature: f32) -> Spectrum {
     if !(temperature > 0.0 && temperature.is_finite()) {
         return Vec3::ZERO;
     }
-    let lambda_max = 2.897_772_1e-3 / temperature * 1e9;
+    let lambda_max = 2.897_772e-3 / temperature * 1e9;
     let max_l = planck(lambda_max, temperature);
     xyz_to_rgb(integrate_xyz(|l| (planck(l, temperature) / max_l) as f32))
 }
