@@ -1,6 +1,5 @@
 //! Tests of pbrt-v3's lights: point, spot, distant and diffuse area, through the [`Light`]
-//! interface. Tests that need shape sampling or the BVH are `#[ignore = "needs shapes"]` until
-//! those land.
+//! interface. Area-light and visibility tests use the real shapes and BVH.
 
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -356,7 +355,6 @@ fn diffuse_area_light_emission_and_power() {
 }
 
 #[test]
-#[ignore = "needs shapes"]
 fn diffuse_area_light_sample_li_and_pdf_li_agree() {
     let shape = Shape::Sphere(Arc::new(Sphere::new(
         &Transform::translate(Vec3::new(0.0, 0.0, 5.0)),
@@ -389,8 +387,10 @@ fn diffuse_area_light_sample_li_and_pdf_li_agree() {
             1e-4
         ));
     }
-    // Directions missing the sphere have zero pdf
-    assert_eq!(light.pdf_li(&reference, Vec3::X), 0.0);
+    // From outside, pbrt-v3's Sphere::Pdf is the cone pdf whatever the direction (even one that
+    // misses the sphere)
+    let cone_pdf = 1.0 / (2.0 * PI * (1.0 - cos_max));
+    assert!(close(light.pdf_li(&reference, Vec3::X), cone_pdf, 1e-3));
     // Sample_Le: points on the sphere, directions on the emitting side
     for u in grid(4) {
         let s = light.sample_le(u, Vec2::new(0.3, 0.6), 0.0).unwrap();
@@ -403,7 +403,6 @@ fn diffuse_area_light_sample_li_and_pdf_li_agree() {
 }
 
 #[test]
-#[ignore = "needs shapes"]
 fn visibility_tester_sees_blockers() {
     use pbrt_rs::bvh::{Bvh, Primitive, NO_MATERIAL};
     use pbrt_rs::lights::VisibilityTester;
