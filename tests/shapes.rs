@@ -40,9 +40,24 @@ fn random_shape(rng: &mut Rng, kind: u32) -> (Shape, f32, Vec3) {
 
 #[test]
 fn reintersection_after_spawn_ray() {
-    let mut rng = Rng::new(1);
+    let rays = spawned_rays_never_rehit(1, 3000);
+    assert!(rays > 50_000, "{rays}");
+}
+
+/// Issue 6's property at scale: a million rays spawned from random points on random triangles
+/// and spheres, at scales 1e-4..1e4, never re-hit the surface they leave.
+#[test]
+fn a_million_spawned_rays_never_rehit() {
+    let rays = spawned_rays_never_rehit(7, 48_000);
+    assert!(rays >= 1_000_000, "{rays}");
+}
+
+/// Hits random shapes with random rays and spawns 50 rays from each hit to the outer side;
+/// returns how many were spawned.
+fn spawned_rays_never_rehit(seed: u64, shapes: usize) -> usize {
+    let mut rng = Rng::new(seed);
     let mut hits = 0;
-    for i in 0..3000 {
+    for i in 0..shapes as u32 {
         let kind = i % 2;
         let (shape, s, tr) = random_shape(&mut rng, kind);
         // A ray from a random point around the shape towards a random point near it
@@ -67,7 +82,7 @@ fn reintersection_after_spawn_ray() {
             );
         }
     }
-    assert!(hits > 1000, "{hits}");
+    hits * 50
 }
 
 #[test]
