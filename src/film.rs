@@ -356,6 +356,24 @@ impl Film {
         self
     }
 
+    /// A copy of the film's settings without its pixels: enough to make tiles
+    /// ([`Film::tile`]) while the film itself is being merged into.
+    #[must_use]
+    pub fn without_pixels(&self) -> Film {
+        Film {
+            full_resolution: self.full_resolution,
+            diagonal: self.diagonal,
+            filter: self.filter.clone(),
+            filename: self.filename.clone(),
+            cropped_pixel_bounds: self.cropped_pixel_bounds,
+            pixels: Vec::new(),
+            filter_table: self.filter_table,
+            scale: self.scale,
+            max_sample_luminance: self.max_sample_luminance,
+            stats: self.stats.as_ref().map(|_| Vec::new()),
+        }
+    }
+
     /// True if [`Film::with_variance`] turned the sample statistics on.
     #[must_use]
     pub fn has_variance(&self) -> bool {

@@ -102,9 +102,8 @@ pub fn render_with_partial(
     let sample_bounds = setup.film.sample_bounds();
     let tiles = tiles(sample_bounds);
     progress.tiles_total.store(tiles.len(), Ordering::Relaxed);
-    // Tiles are made from a copy of the film (only its settings are read); the film itself
-    // moves into the merger.
-    let template = setup.film.clone();
+    // Tiles are made from a copy of the film's settings; the film itself moves into the merger.
+    let template = setup.film.without_pixels();
     let film = std::mem::replace(&mut setup.film, template);
     let merger = Mutex::new(Merger {
         film,
