@@ -58,3 +58,35 @@ fn every_shipped_scene_renders() {
         );
     }
 }
+
+/// The image is the same whatever the number of threads (tiles are seeded by their index and
+/// merged in tile order), even with a wide filter whose tiles overlap.
+#[test]
+fn image_does_not_depend_on_thread_count() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/synthetic/b_area_soft_4.pbrt");
+    let render = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let options = Options {
+                outfile: Some("unused.exr".into()),
+                ..Default::default()
+            };
+            let (mut setup, _) = api::load_scene(&scene, options).expect("scene loads");
+            integrator::render(&mut setup, &Progress::default());
+            setup.film.image()
+        })
+    };
+    let one = render(1);
+    for threads in [2, 3, 8] {
+        let many = render(threads);
+        let same = one
+            .pixels
+            .iter()
+            .zip(&many.pixels)
+            .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+        assert!(same, "image differs between 1 and {threads} threads");
+    }
+}
