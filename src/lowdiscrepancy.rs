@@ -243,6 +243,11 @@ pub fn inverse_radical_inverse(base: u64, inverse: u64, n_digits: u32) -> u64 {
 /// Multiplies the base-2 generator matrix `c` (one column per word) by the bits of `a`.
 #[must_use]
 pub fn multiply_generator(c: &[u32], a: u32) -> u32 {
+    multiply_generator_bits(c, u64::from(a))
+}
+
+/// [`multiply_generator`] for a 64-bit index (as many columns as `a` has bits are read).
+fn multiply_generator_bits(c: &[u32], a: u64) -> u32 {
     let mut v = 0;
     let mut a = a;
     let mut i = 0;
@@ -580,18 +585,7 @@ impl SobolIntervalToIndex {
 
 /// The raw 32-bit product of Sobol' matrix `dimension` with the bits of `index`.
 fn sobol_matrix_product(dimension: usize, index: u64) -> u32 {
-    let m = sobol_matrices_32();
-    let mut v = 0;
-    let mut a = index;
-    let mut i = dimension * SOBOL_MATRIX_SIZE;
-    while a != 0 {
-        if a & 1 != 0 {
-            v ^= m[i];
-        }
-        a >>= 1;
-        i += 1;
-    }
-    v
+    multiply_generator_bits(&sobol_matrices_32()[dimension * SOBOL_MATRIX_SIZE..], index)
 }
 
 /// One-off form of [`SobolIntervalToIndex::index`] (pbrt-v3's free function); samplers keep

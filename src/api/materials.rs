@@ -21,6 +21,12 @@ impl SceneBuilder {
             None,
             &mut diags,
         );
+        self.add_material(m, diags)
+    }
+
+    /// Reports a new material's diagnostics and adds it to the scene; its index, or
+    /// [`NO_MATERIAL`] for none.
+    fn add_material(&mut self, m: Option<Material>, diags: Vec<Diagnostic>) -> u32 {
         for d in diags {
             self.report(d);
         }
@@ -36,16 +42,7 @@ impl SceneBuilder {
     pub(super) fn new_material(&mut self, name: &str, params: &ParamSet, loc: &Loc) -> u32 {
         let mut diags = Vec::new();
         let m = make_material(name, None, params, &self.gs.textures, Some(loc), &mut diags);
-        for d in diags {
-            self.report(d);
-        }
-        match m {
-            Some(m) => {
-                self.materials.push(m);
-                (self.materials.len() - 1) as u32
-            }
-            None => NO_MATERIAL,
-        }
+        self.add_material(m, diags)
     }
 }
 
