@@ -52,6 +52,21 @@ struct Cli {
     /// Accepted for pbrt-v3 compatibility; has no effect.
     #[arg(long, short = 'v')]
     verbose: bool,
+    /// pbrt-v3's quick render (fewer samples); not supported, reported and ignored.
+    #[arg(long)]
+    quick: bool,
+    /// pbrt-v3's conversion of meshes to PLY files; not supported by pbrt-rs.
+    #[arg(long)]
+    toply: bool,
+    /// pbrt-v3's logging options, accepted and ignored.
+    #[arg(long, value_name = "DIR")]
+    logdir: Option<PathBuf>,
+    #[arg(long, hide = true)]
+    logtostderr: bool,
+    #[arg(long, hide = true, value_name = "N")]
+    minloglevel: Option<i32>,
+    #[arg(long = "v", hide = true, value_name = "N")]
+    log_verbosity: Option<i32>,
 }
 
 /// `pbrt-rs imgdiff A B [--diff OUT]`: prints MSE, relMSE, MAE, mean ratio and the worst block.
@@ -100,6 +115,13 @@ fn main() -> ExitCode {
         _ => {}
     }
     let cli = Cli::parse();
+    if cli.toply {
+        eprintln!("error: --toply (pbrt-v3's mesh conversion) is not supported by pbrt-rs");
+        return ExitCode::FAILURE;
+    }
+    if cli.quick && !cli.quiet {
+        eprintln!("warning: --quick is not supported by pbrt-rs; rendering at full quality");
+    }
     if cli.cat {
         return cat_main(&cli.scenes);
     }
