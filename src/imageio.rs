@@ -583,12 +583,9 @@ mod tests {
 
     #[test]
     fn reads_pbrt_v3_half_exr() {
-        let p = Path::new("/work/shared/refs/synthetic/a_point_shadow_16.exr");
-        if !p.exists() {
-            eprintln!("skipping: {} not present", p.display());
-            return;
-        }
-        let img = read_image(p).unwrap();
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("golden/pbrt-v3/synthetic/a_point_shadow_16.exr");
+        let img = read_image(&p).unwrap();
         assert!(img.width > 0 && img.height > 0);
         assert_eq!(img.pixels.len(), img.width * img.height);
         assert!(img

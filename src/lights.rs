@@ -192,7 +192,8 @@ impl SpotLight {
         if cos_theta < self.cos_total_width {
             return 0.0;
         }
-        if cos_theta > self.cos_falloff_start {
+        // (pbrt-v3 tests `>`, which divides 0 by 0 on the edge of a cone with no falloff band)
+        if cos_theta >= self.cos_falloff_start {
             return 1.0;
         }
         // Compute falloff inside spotlight cone

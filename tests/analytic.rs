@@ -406,3 +406,61 @@ Shape "sphere" "float radius" [0.25]"#;
         }
     }
 }
+
+/// A glass sphere instanced under a mirroring transform keeps its outward normals, as in
+/// pbrt-v3, where only the definition-time transform flips a quadric's normal and the instance
+/// transform carries it like any normal: the render equals the unmirrored sphere's (a sphere
+/// centred on the mirror plane is its own mirror image), while a sphere defined directly under
+/// the mirror has inward normals and refracts differently.
+#[test]
+fn mirrored_instance_keeps_quadric_orientation() {
+    let scene = |world: &str| {
+        format!(
+            r#"LookAt 0 -6 1  0 0 1  0 0 1
+Camera "perspective" "float fov" [30]
+Sampler "halton" "integer pixelsamples" [1]
+Film "image" "integer xresolution" [48] "integer yresolution" [48] "string filename" ["x.exr"]
+Integrator "whitted" "integer maxdepth" [6]
+WorldBegin
+LightSource "point" "rgb I" [30 30 30] "point from" [1 -3 5]
+Material "matte" "rgb Kd" [0.6 0.6 0.6]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+    "point P" [-10 10 -1  10 10 -1  10 10 10  -10 10 10]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+    "point P" [-10 -10 0  10 -10 0  10 10 0  -10 10 0]
+{world}
+WorldEnd
+"#
+        )
+    };
+    let glass = r#"Material "glass" "float eta" [1.5]
+Translate 0 0 1
+Shape "sphere" "float radius" [0.8]"#;
+    let plain = scene(&format!("AttributeBegin\n{glass}\nAttributeEnd"));
+    let instanced = scene(&format!(
+        "ObjectBegin \"ball\"\n{glass}\nObjectEnd\nAttributeBegin\nScale -1 1 1\nObjectInstance \"ball\"\nAttributeEnd"
+    ));
+    let direct_mirrored = scene(&format!(
+        "AttributeBegin\nScale -1 1 1\n{glass}\nAttributeEnd"
+    ));
+    let (a, _) = render(&plain);
+    let (b, _) = render(&instanced);
+    let (c, _) = render(&direct_mirrored);
+    let max_diff = |x: &Image, y: &Image| {
+        x.pixels
+            .iter()
+            .zip(&y.pixels)
+            .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+            .fold(0.0f32, f32::max)
+    };
+    assert!(mean(&a) > 0.01, "the scene should not be black");
+    assert!(
+        max_diff(&a, &b) <= 1e-3,
+        "mirrored instance differs: {}",
+        max_diff(&a, &b)
+    );
+    assert!(
+        max_diff(&a, &c) > 1e-2,
+        "inward normals should change the glass"
+    );
+}

@@ -108,15 +108,11 @@ fn crop_window_matches_full_render() {
 
 #[test]
 fn pbrt_v3_references_compare_sensibly() {
-    let dir = Path::new("/work/shared/refs/synthetic");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/pbrt-v3/synthetic");
     let (a, b) = (
         dir.join("a_point_shadow_16.exr"),
         dir.join("a_point_shadow_1024.exr"),
     );
-    if !a.exists() || !b.exists() {
-        eprintln!("skipping: pbrt-v3 references not present");
-        return;
-    }
     let (a, b) = (read_image(&a).unwrap(), read_image(&b).unwrap());
     let s = diff(&a, &b).unwrap();
     eprintln!("16 spp vs 1024 spp: {s:?}");

@@ -177,6 +177,7 @@ pub(super) fn make_material(
             let kt = mp.spectrum("Kt", Vec3::ONE);
             let eta = if mat.find_floats("eta").is_some()
                 || geom.is_some_and(|g| g.find_floats("eta").is_some())
+                || mp.texture_name("eta").is_some()
             {
                 mp.float("eta", 1.5)
             } else {

@@ -313,7 +313,8 @@ pub(super) fn transform_shape(
             let mut n = (**s).clone();
             n.object_to_world = o2w;
             n.world_to_object = o2w.inverse();
-            n.transform_swaps_handedness = o2w.swaps_handedness();
+            // pbrt-v3 flips the normal only for the definition-time transform; the instance
+            // transform then carries it like any normal, so the flag is kept.
             Shape::Sphere(Arc::new(n))
         }
         Shape::Disk(d) => {
@@ -321,7 +322,8 @@ pub(super) fn transform_shape(
             let mut n = (**d).clone();
             n.object_to_world = o2w;
             n.world_to_object = o2w.inverse();
-            n.transform_swaps_handedness = o2w.swaps_handedness();
+            // pbrt-v3 flips the normal only for the definition-time transform; the instance
+            // transform then carries it like any normal, so the flag is kept.
             Shape::Disk(Arc::new(n))
         }
     }
