@@ -67,36 +67,18 @@ pub struct Bvh {
     triangles: Vec<[Vec3; 3]>,
 }
 
-/// pbrt-v3's `BVHPrimitiveInfo`.
+/// pbrt-v3's `BVHPrimitiveInfo`, without the centroid (recomputed from the bounds, which
+/// gives the same value): 28 bytes per primitive while building.
 #[derive(Clone, Copy)]
 struct PrimInfo {
     bounds: Bounds3,
-    centroid: Vec3,
     index: u32,
 }
 
-/// pbrt-v3's `BVHBuildNode`.
-enum BuildNode {
-    Leaf {
-        bounds: Bounds3,
-        first: u32,
-        count: u32,
-    },
-    Interior {
-        bounds: Bounds3,
-        axis: u8,
-        children: Box<[BuildNode; 2]>,
-        /// Nodes in this subtree, for flattening.
-        size: u32,
-    },
-}
-
-impl BuildNode {
-    fn size(&self) -> u32 {
-        match self {
-            BuildNode::Leaf { .. } => 1,
-            BuildNode::Interior { size, .. } => *size,
-        }
+impl PrimInfo {
+    #[inline(always)]
+    fn centroid(&self) -> Vec3 {
+        self.bounds.centroid()
     }
 }
 
@@ -113,38 +95,29 @@ impl Bvh {
         let mut info: Vec<PrimInfo> = primitives
             .iter()
             .enumerate()
-            .map(|(i, p)| {
-                let bounds = p.shape.world_bound();
-                PrimInfo {
-                    bounds,
-                    centroid: bounds.centroid(),
-                    index: i as u32,
-                }
+            .map(|(i, p)| PrimInfo {
+                bounds: p.shape.world_bound(),
+                index: i as u32,
             })
             .collect();
-        // Build the tree; leaves refer to positions in the reordered `info`
-        let root = recursive_build(&mut info, 0, 0, max_prims);
-        // Reorder the primitives as the leaves reference them
-        let mut slots: Vec<Option<Primitive>> = primitives.into_iter().map(Some).collect();
-        let ordered: Vec<Primitive> = info
-            .iter()
-            .map(|pi| {
-                slots[pi.index as usize]
-                    .take()
-                    .expect("each primitive once")
-            })
-            .collect();
+        // Build the tree straight into its depth-first array; leaves refer to positions in
+        // the reordered `info`
+        // A tree over n primitives has at most 2n - 1 nodes. Subtrees built in parallel each
+        // get the room their size could need, which leaves gaps that are closed afterwards;
+        // the gaps are never written, so their pages never become resident.
+        let mut sparse = zeroed_nodes(2 * info.len() - 1);
+        let count = recursive_build(&mut info, 0, 0, max_prims, &mut sparse, 0);
+        // Reorder the primitives as the leaves reference them, in place
+        let mut order: Vec<u32> = info.iter().map(|pi| pi.index).collect();
         drop(info);
-        // Compute the depth-first representation of the tree
-        let mut nodes = Vec::with_capacity(root.size() as usize);
-        flatten(&root, &mut nodes);
-        drop(root);
+        let mut primitives = primitives;
+        permute_in_place(&mut primitives, &mut order);
+        drop(order);
+        let mut nodes = Vec::with_capacity(count);
+        close_gaps(&sparse, 0, &mut nodes);
+        drop(sparse);
         // Copy triangle vertices in BVH order, and mark the leaves they alone answer for
-        let fast: Vec<bool> = ordered
-            .iter()
-            .map(|p| matches!(&p.shape, Shape::Triangle(t) if t.never_rejects_hits()))
-            .collect();
-        let triangles = ordered
+        let triangles = primitives
             .iter()
             .map(|p| match &p.shape {
                 Shape::Triangle(t) => t.mesh.vertices(t.index),
@@ -153,12 +126,12 @@ impl Bvh {
             .collect();
         for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
             let first = node.offset as usize;
-            node.all_triangles = fast[first..first + node.n_prims as usize]
+            node.all_triangles = primitives[first..first + node.n_prims as usize]
                 .iter()
-                .all(|&f| f);
+                .all(|p| matches!(&p.shape, Shape::Triangle(t) if t.never_rejects_hits()));
         }
         Bvh {
-            primitives: ordered,
+            primitives,
             nodes,
             triangles,
         }
@@ -318,11 +291,32 @@ fn box_hit(node: &LinearNode, ray: &Ray, inv_dir: Vec3, neg: [bool; 3]) -> bool 
     t_min < ray.t_max && t_max > 0.0
 }
 
-fn make_leaf(info: &[PrimInfo], bounds: Bounds3, first: usize) -> BuildNode {
-    BuildNode::Leaf {
-        bounds,
-        first: first as u32,
-        count: info.len() as u32,
+/// Writes a leaf for the `count` primitives starting at `first` as `nodes[0]`; returns 1.
+fn write_leaf(nodes: &mut [LinearNode], bounds: Bounds3, first: usize, count: usize) -> usize {
+    nodes[0] = LinearNode {
+        min: bounds.min.to_array(),
+        max: bounds.max.to_array(),
+        offset: first as u32,
+        n_prims: count as u16,
+        axis: 0,
+        all_triangles: false,
+    };
+    1
+}
+
+/// `n` all-zero nodes in freshly zeroed memory, so that pages never written are never
+/// resident (a `vec![LinearNode::default(); n]` would write them all).
+fn zeroed_nodes(n: usize) -> Vec<LinearNode> {
+    let layout = std::alloc::Layout::array::<LinearNode>(n).expect("node array size overflows");
+    // SAFETY: the layout has non-zero size (n >= 1, nodes are 32 bytes); all-zero bytes are a
+    // valid LinearNode (floats, integers and `false`); the pointer comes from the global
+    // allocator with exactly the layout a `Vec` of capacity `n` uses.
+    unsafe {
+        let ptr = std::alloc::alloc_zeroed(layout).cast::<LinearNode>();
+        if ptr.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(ptr, n, n)
     }
 }
 
@@ -333,49 +327,55 @@ fn bucket_of(centroid_bounds: &Bounds3, c: Vec3, dim: usize) -> usize {
     b.min(N_BUCKETS - 1)
 }
 
-/// pbrt-v3's `recursiveBuild` over `info` (which starts at position `first` of the whole
-/// array): partitions `info` in place and returns the subtree.
+/// pbrt-v3's `recursiveBuild` and `flattenBVHTree` in one pass over `info` (which starts at
+/// position `first` of the whole array): partitions `info` in place and writes the subtree
+/// into `nodes` (which starts at position `at` of the whole node array) depth-first, each
+/// interior node followed by its first child. Returns the subtree's node count; subtrees
+/// built in parallel leave gaps between them (see [`close_gaps`]).
 fn recursive_build(
     info: &mut [PrimInfo],
     first: usize,
     depth: usize,
     max_prims: usize,
-) -> BuildNode {
+    nodes: &mut [LinearNode],
+    at: usize,
+) -> usize {
     let n = info.len();
     // Compute bounds of all primitives in BVH node
     let bounds = info
         .iter()
         .fold(Bounds3::EMPTY, |b, pi| b.union(&pi.bounds));
     if n == 1 {
-        return make_leaf(info, bounds, first);
+        return write_leaf(nodes, bounds, first, n);
     }
     // Compute bound of primitive centroids, choose split dimension dim
     let centroid_bounds = info
         .iter()
-        .fold(Bounds3::EMPTY, |b, pi| b.union_point(pi.centroid));
+        .fold(Bounds3::EMPTY, |b, pi| b.union_point(pi.centroid()));
     let dim = centroid_bounds.maximum_extent();
     let extent = centroid_bounds.max[dim] - centroid_bounds.min[dim];
     // (NaN extents count as degenerate too)
     let degenerate = extent.is_nan() || extent <= 0.0;
     if degenerate && n <= MAX_LEAF_PRIMS {
         // All centroids coincide: no split helps
-        return make_leaf(info, bounds, first);
+        return write_leaf(nodes, bounds, first, n);
     }
     if depth >= SAH_MAX_DEPTH && n <= max_prims {
-        return make_leaf(info, bounds, first);
+        return write_leaf(nodes, bounds, first, n);
     }
+    let by_centroid = |a: &PrimInfo, b: &PrimInfo| a.centroid()[dim].total_cmp(&b.centroid()[dim]);
 
     let mid = if degenerate || n <= 2 || depth >= SAH_MAX_DEPTH {
         // Partition primitives into equally-sized subsets
         let mid = n / 2;
-        info.select_nth_unstable_by(mid, |a, b| a.centroid[dim].total_cmp(&b.centroid[dim]));
+        info.select_nth_unstable_by(mid, by_centroid);
         mid
     } else {
         // Partition primitives using approximate SAH: bucket the centroids
         let mut counts = [0usize; N_BUCKETS];
         let mut bucket_bounds = [Bounds3::EMPTY; N_BUCKETS];
         for pi in info.iter() {
-            let b = bucket_of(&centroid_bounds, pi.centroid, dim);
+            let b = bucket_of(&centroid_bounds, pi.centroid(), dim);
             counts[b] += 1;
             bucket_bounds[b] = bucket_bounds[b].union(&pi.bounds);
         }
@@ -412,40 +412,74 @@ fn recursive_build(
         let leaf_cost = n as f32;
         if n > max_prims || min_cost < leaf_cost {
             let mid = partition(info, |pi| {
-                bucket_of(&centroid_bounds, pi.centroid, dim) <= min_bucket
+                bucket_of(&centroid_bounds, pi.centroid(), dim) <= min_bucket
             });
             if mid == 0 || mid == n {
                 // Only reachable with non-finite input; fall back to equal counts
-                info.select_nth_unstable_by(n / 2, |a, b| {
-                    a.centroid[dim].total_cmp(&b.centroid[dim])
-                });
+                info.select_nth_unstable_by(n / 2, by_centroid);
                 n / 2
             } else {
                 mid
             }
         } else {
-            return make_leaf(info, bounds, first);
+            return write_leaf(nodes, bounds, first, n);
         }
     };
 
-    let (left, right) = info.split_at_mut(mid);
-    let (c0, c1) = if n >= PARALLEL_THRESHOLD {
-        rayon::join(
-            || recursive_build(left, first, depth + 1, max_prims),
-            || recursive_build(right, first + mid, depth + 1, max_prims),
-        )
-    } else {
-        (
-            recursive_build(left, first, depth + 1, max_prims),
-            recursive_build(right, first + mid, depth + 1, max_prims),
-        )
-    };
-    let size = 1 + c0.size() + c1.size();
-    BuildNode::Interior {
-        bounds,
+    nodes[0] = LinearNode {
+        min: bounds.min.to_array(),
+        max: bounds.max.to_array(),
+        offset: 0,
+        n_prims: 0,
         axis: dim as u8,
-        children: Box::new([c0, c1]),
-        size,
+        all_triangles: false,
+    };
+    let (left, right) = info.split_at_mut(mid);
+    if n >= PARALLEL_THRESHOLD {
+        // The first child's subtree gets all the room it could need, 2 mid - 1 nodes
+        let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
+        let second = at + 2 * mid;
+        let (l, r) = rayon::join(
+            || recursive_build(left, first, depth + 1, max_prims, left_nodes, at + 1),
+            || {
+                recursive_build(
+                    right,
+                    first + mid,
+                    depth + 1,
+                    max_prims,
+                    right_nodes,
+                    second,
+                )
+            },
+        );
+        nodes[0].offset = second as u32;
+        1 + l + r
+    } else {
+        let l = recursive_build(left, first, depth + 1, max_prims, &mut nodes[1..], at + 1);
+        let second = 1 + l;
+        nodes[0].offset = (at + second) as u32;
+        let r = recursive_build(
+            right,
+            first + mid,
+            depth + 1,
+            max_prims,
+            &mut nodes[second..],
+            at + second,
+        );
+        1 + l + r
+    }
+}
+
+/// Appends the subtree whose root is `sparse[root]` to `nodes` depth-first with no gaps,
+/// fixing the second-child offsets.
+fn close_gaps(sparse: &[LinearNode], root: usize, nodes: &mut Vec<LinearNode>) {
+    let node = sparse[root];
+    let me = nodes.len();
+    nodes.push(node);
+    if node.n_prims == 0 {
+        close_gaps(sparse, root + 1, nodes);
+        nodes[me].offset = nodes.len() as u32;
+        close_gaps(sparse, node.offset as usize, nodes);
     }
 }
 
@@ -462,39 +496,20 @@ fn partition(info: &mut [PrimInfo], pred: impl Fn(&PrimInfo) -> bool) -> usize {
     first
 }
 
-/// pbrt-v3's `flattenBVHTree`: depth-first, the first child right after its parent.
-fn flatten(node: &BuildNode, nodes: &mut Vec<LinearNode>) {
-    match node {
-        BuildNode::Leaf {
-            bounds,
-            first,
-            count,
-        } => nodes.push(LinearNode {
-            min: bounds.min.to_array(),
-            max: bounds.max.to_array(),
-            offset: *first,
-            n_prims: *count as u16,
-            axis: 0,
-            all_triangles: false,
-        }),
-        BuildNode::Interior {
-            bounds,
-            axis,
-            children,
-            ..
-        } => {
-            let me = nodes.len();
-            nodes.push(LinearNode {
-                min: bounds.min.to_array(),
-                max: bounds.max.to_array(),
-                offset: 0,
-                n_prims: 0,
-                axis: *axis,
-                all_triangles: false,
-            });
-            flatten(&children[0], nodes);
-            nodes[me].offset = nodes.len() as u32;
-            flatten(&children[1], nodes);
+/// Rearranges `items` so that the new `items[k]` is the old `items[order[k]]`, by following
+/// the permutation's cycles with swaps (no second copy of `items`); `order` is used up.
+fn permute_in_place<T>(items: &mut [T], order: &mut [u32]) {
+    const DONE: u32 = u32::MAX;
+    for start in 0..items.len() {
+        let mut k = start;
+        while order[k] != DONE {
+            let src = order[k] as usize;
+            order[k] = DONE;
+            if src == start {
+                break;
+            }
+            items.swap(k, src);
+            k = src;
         }
     }
 }
@@ -521,6 +536,95 @@ mod tests {
             walk(&bvh.nodes, 0, 0, &mut acc);
         }
         acc
+    }
+
+    #[test]
+    fn permute_in_place_matches_a_gathered_copy() {
+        let mut rng = crate::rng::Rng::with_sequence(7);
+        for n in [0usize, 1, 2, 5, 64, 1000] {
+            // A random permutation (Fisher-Yates)
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            for i in (1..n).rev() {
+                let j = (rng.uniform_f32() * (i + 1) as f32) as usize;
+                order.swap(i, j.min(i));
+            }
+            let items: Vec<u32> = (0..n as u32).map(|i| i * 10).collect();
+            let expected: Vec<u32> = order.iter().map(|&k| items[k as usize]).collect();
+            let mut permuted = items.clone();
+            permute_in_place(&mut permuted, &mut order.clone());
+            assert_eq!(permuted, expected, "n = {n}");
+        }
+    }
+
+    /// Enough triangles for the parallel build, whose sparse node array must close up into
+    /// one tree that reaches every node and every primitive exactly once.
+    #[test]
+    fn parallel_build_leaves_no_gaps() {
+        use crate::shapes::{Triangle, TriangleMesh};
+        use std::sync::Arc;
+        let n = 400;
+        let mut p = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let c = Vec3::new(i as f32, j as f32, ((i * 7 + j * 3) % 5) as f32 * 0.1);
+                p.extend([c, c + Vec3::X * 0.9, c + Vec3::Y * 0.9]);
+            }
+        }
+        let idx = (0..p.len() as u32).collect();
+        let mesh = Arc::new(TriangleMesh::new(
+            &crate::geometry::Transform::IDENTITY,
+            false,
+            idx,
+            p,
+            None,
+            None,
+            None,
+        ));
+        let count = mesh.triangle_count();
+        assert!(count >= 2 * PARALLEL_THRESHOLD);
+        let prims = (0..count as u32)
+            .map(|index| Primitive {
+                shape: Shape::Triangle(Triangle {
+                    mesh: mesh.clone(),
+                    index,
+                }),
+                material: super::NO_MATERIAL,
+                area_light: None,
+            })
+            .collect();
+        let bvh = Bvh::build(prims, 4);
+        // Walk the tree: every node once, leaves covering 0..count in order
+        let mut seen = vec![false; bvh.nodes.len()];
+        let mut next_prim = 0;
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            assert!(
+                !std::mem::replace(&mut seen[i], true),
+                "node {i} reached twice"
+            );
+            let node = &bvh.nodes[i];
+            if node.n_prims > 0 {
+                assert_eq!(node.offset as usize, next_prim);
+                next_prim += node.n_prims as usize;
+            } else {
+                assert!(node.offset as usize > i + 1);
+                stack.push(node.offset as usize);
+                stack.push(i + 1);
+            }
+        }
+        assert_eq!(next_prim, count);
+        assert!(seen.iter().all(|&s| s), "unreachable nodes");
+        // Each primitive's bounds lie in its leaf's box
+        for node in bvh.nodes.iter().filter(|n| n.n_prims > 0) {
+            let leaf = Bounds3 {
+                min: Vec3::from(node.min),
+                max: Vec3::from(node.max),
+            };
+            for prim in &bvh.primitives[node.offset as usize..][..node.n_prims as usize] {
+                let b = prim.shape.world_bound();
+                assert_eq!(leaf.union(&b), leaf);
+            }
+        }
     }
 
     #[test]
