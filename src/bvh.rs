@@ -6,11 +6,14 @@
 //! The build is deterministic: large subtrees are built in parallel with rayon, but every
 //! split depends only on the input, so the tree is the same whatever the thread count.
 
+mod tri4;
+
 use glam::Vec3;
 
 use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
-use crate::shapes::{intersect_watertight_with, Hit, Shape, WatertightRay};
+use crate::shapes::{Hit, Shape, WatertightRay};
+use tri4::TriGroup;
 
 /// No material (pbrt-v3's `""`/`"none"`/`"interface"` material: the surface only bounds media).
 pub const NO_MATERIAL: u32 = u32::MAX;
@@ -38,7 +41,8 @@ struct LinearNode {
     n_prims: u16,
     axis: u8,
     /// For leaves: whether every primitive is a triangle whose hits are never rejected for
-    /// degeneracy, so [`Bvh::triangles`] alone answers its intersection tests.
+    /// degeneracy, so [`Bvh::groups`] alone answers its intersection tests; `offset` is
+    /// then the leaf's first group.
     all_triangles: bool,
 }
 
@@ -57,14 +61,20 @@ const PARALLEL_THRESHOLD: usize = 64 * 1024;
 /// A leaf never holds more than this (the node's count is 16 bits).
 const MAX_LEAF_PRIMS: usize = 255;
 const N_BUCKETS: usize = 12;
+/// Leaves may hold at least this many primitives, whatever `maxnodeprims` says: leaf
+/// triangles are tested four at a time.
+const MIN_LEAF_LIMIT: usize = 8;
+/// SAH cost of a primitive in a leaf relative to a node traversal (pbrt-v3: 1); lower since
+/// leaf triangles are tested four at a time.
+const LEAF_COST_PER_PRIM: f32 = 0.5;
 
 #[derive(Debug, Default)]
 pub struct Bvh {
     pub primitives: Vec<Primitive>,
     nodes: Vec<LinearNode>,
-    /// World-space vertices of `primitives[i]` when it is a triangle (zero otherwise), in BVH
-    /// order: leaves of triangles are tested without going through the shape and its mesh.
-    triangles: Vec<[Vec3; 3]>,
+    /// The triangles of the `all_triangles` leaves, four to a group: such leaves are tested
+    /// without going through the shapes and their meshes.
+    groups: Vec<TriGroup>,
 }
 
 /// pbrt-v3's `BVHPrimitiveInfo`, without the centroid (recomputed from the bounds, which
@@ -90,7 +100,7 @@ impl Bvh {
         if primitives.is_empty() {
             return Bvh::default();
         }
-        let max_prims = max_prims_in_node.clamp(1, MAX_LEAF_PRIMS);
+        let max_prims = max_prims_in_node.clamp(MIN_LEAF_LIMIT, MAX_LEAF_PRIMS);
         // Initialize primitive information array for the primitives
         let mut info: Vec<PrimInfo> = primitives
             .iter()
@@ -116,24 +126,41 @@ impl Bvh {
         let mut nodes = Vec::with_capacity(count);
         close_gaps(&sparse, 0, &mut nodes);
         drop(sparse);
-        // Copy triangle vertices in BVH order, and mark the leaves they alone answer for
-        let triangles = primitives
-            .iter()
-            .map(|p| match &p.shape {
-                Shape::Triangle(t) => t.mesh.vertices(t.index),
-                _ => [Vec3::ZERO; 3],
-            })
-            .collect();
-        for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
-            let first = node.offset as usize;
-            node.all_triangles = primitives[first..first + node.n_prims as usize]
+        // Copy the vertices of leaves made only of triangles into groups of four
+        let triangles_only = |node: &LinearNode| {
+            primitives[node.offset as usize..][..node.n_prims as usize]
                 .iter()
-                .all(|p| matches!(&p.shape, Shape::Triangle(t) if t.never_rejects_hits()));
+                .all(|p| matches!(&p.shape, Shape::Triangle(t) if t.never_rejects_hits()))
+        };
+        let n_groups = nodes
+            .iter()
+            .filter(|n| n.n_prims > 0 && triangles_only(n))
+            .map(|n| (n.n_prims as usize).div_ceil(4))
+            .sum();
+        let mut groups = Vec::with_capacity(n_groups);
+        for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
+            if !triangles_only(node) {
+                continue;
+            }
+            let first = node.offset as usize;
+            let leaf = &primitives[first..first + node.n_prims as usize];
+            node.all_triangles = true;
+            node.offset = groups.len() as u32;
+            for (k, four) in leaf.chunks(4).enumerate() {
+                let tris: Vec<[Vec3; 3]> = four
+                    .iter()
+                    .map(|p| match &p.shape {
+                        Shape::Triangle(t) => t.mesh.vertices(t.index),
+                        _ => unreachable!("checked by triangles_only"),
+                    })
+                    .collect();
+                groups.push(TriGroup::new(&tris, (first + 4 * k) as u32));
+            }
         }
         Bvh {
             primitives,
             nodes,
-            triangles,
+            groups,
         }
     }
 
@@ -152,20 +179,27 @@ impl Bvh {
         let mut best: Option<(u32, Hit)> = None;
         let tri_ray = WatertightRay::new(ray);
         self.traverse(ray, |first, count, all_triangles, ray| {
-            for prim in first..first + count {
-                let hit = if all_triangles {
-                    let p = self.triangles[prim as usize];
-                    intersect_watertight_with(p, &tri_ray, ray.t_max).map(|(t, b)| Hit {
-                        t,
-                        data: b,
-                        extra: 0.0,
-                    })
-                } else {
-                    self.primitives[prim as usize].shape.intersect_hit(ray)
-                };
-                if let Some(hit) = hit {
-                    ray.t_max = hit.t;
-                    best = Some((prim, hit));
+            if all_triangles {
+                for (k, group) in self.leaf_groups(first, count).iter().enumerate() {
+                    let lanes = (count - 4 * k as u32).min(4);
+                    if let Some((prim, t, b)) = group.closest(lanes, &tri_ray, &mut ray.t_max) {
+                        let data = b;
+                        best = Some((
+                            prim,
+                            Hit {
+                                t,
+                                data,
+                                extra: 0.0,
+                            },
+                        ));
+                    }
+                }
+            } else {
+                for prim in first..first + count {
+                    if let Some(hit) = self.primitives[prim as usize].shape.intersect_hit(ray) {
+                        ray.t_max = hit.t;
+                        best = Some((prim, hit));
+                    }
                 }
             }
             false
@@ -183,13 +217,13 @@ impl Bvh {
         let mut any = false;
         let tri_ray = WatertightRay::new(&ray);
         self.traverse(&mut ray, |first, count, all_triangles, ray| {
-            let prims = first as usize..(first + count) as usize;
             any = if all_triangles {
-                self.triangles[prims]
+                self.leaf_groups(first, count)
                     .iter()
-                    .any(|&p| intersect_watertight_with(p, &tri_ray, ray.t_max).is_some())
+                    .enumerate()
+                    .any(|(k, g)| g.any((count - 4 * k as u32).min(4), &tri_ray, ray.t_max))
             } else {
-                self.primitives[prims]
+                self.primitives[first as usize..(first + count) as usize]
                     .iter()
                     .any(|p| p.shape.intersect_p(ray))
             };
@@ -198,8 +232,15 @@ impl Bvh {
         any
     }
 
+    /// The groups of an `all_triangles` leaf of `count` triangles starting at group `first`.
+    #[inline(always)]
+    fn leaf_groups(&self, first: u32, count: u32) -> &[TriGroup] {
+        &self.groups[first as usize..][..count.div_ceil(4) as usize]
+    }
+
     /// pbrt-v3's traversal loop: `visit(first, count, all_triangles, ray)` is called for the
-    /// primitives `first..first + count` of every leaf the ray's `[0, t_max)` overlaps, near
+    /// primitives `first..first + count` (for `all_triangles` leaves: the `count` triangles
+    /// of the groups from `first`) of every leaf the ray's `[0, t_max)` overlaps, near
     /// child first, and must test them in that order; it may shorten `ray.t_max` and returns
     /// `true` to stop.
     #[inline(always)]
@@ -365,7 +406,7 @@ fn recursive_build(
     }
     let by_centroid = |a: &PrimInfo, b: &PrimInfo| a.centroid()[dim].total_cmp(&b.centroid()[dim]);
 
-    let mid = if degenerate || n <= 2 || depth >= SAH_MAX_DEPTH {
+    let mid = if degenerate || depth >= SAH_MAX_DEPTH {
         // Partition primitives into equally-sized subsets
         let mid = n / 2;
         info.select_nth_unstable_by(mid, by_centroid);
@@ -409,7 +450,7 @@ fn recursive_build(
             }
         }
         // Either create leaf or split primitives at selected SAH bucket
-        let leaf_cost = n as f32;
+        let leaf_cost = n as f32 * LEAF_COST_PER_PRIM;
         if n > max_prims || min_cost < leaf_cost {
             let mid = partition(info, |pi| {
                 bucket_of(&centroid_bounds, pi.centroid(), dim) <= min_bucket
@@ -593,18 +634,27 @@ mod tests {
             })
             .collect();
         let bvh = Bvh::build(prims, 4);
-        // Walk the tree: every node once, leaves covering 0..count in order
+        // Walk the tree: every node once, leaves covering the primitives 0..count (and the
+        // triangle groups) in order, each primitive inside its leaf's box
         let mut seen = vec![false; bvh.nodes.len()];
-        let mut next_prim = 0;
+        let (mut next_prim, mut next_group) = (0, 0);
         let mut stack = vec![0usize];
         while let Some(i) = stack.pop() {
-            assert!(
-                !std::mem::replace(&mut seen[i], true),
-                "node {i} reached twice"
-            );
+            let again = std::mem::replace(&mut seen[i], true);
+            assert!(!again, "node {i} reached twice");
             let node = &bvh.nodes[i];
             if node.n_prims > 0 {
-                assert_eq!(node.offset as usize, next_prim);
+                assert!(node.all_triangles);
+                assert_eq!(node.offset as usize, next_group);
+                next_group += (node.n_prims as usize).div_ceil(4);
+                let leaf = Bounds3 {
+                    min: Vec3::from(node.min),
+                    max: Vec3::from(node.max),
+                };
+                for prim in &bvh.primitives[next_prim..][..node.n_prims as usize] {
+                    let b = prim.shape.world_bound();
+                    assert_eq!(leaf.union(&b), leaf);
+                }
                 next_prim += node.n_prims as usize;
             } else {
                 assert!(node.offset as usize > i + 1);
@@ -613,18 +663,8 @@ mod tests {
             }
         }
         assert_eq!(next_prim, count);
+        assert_eq!(next_group, bvh.groups.len());
         assert!(seen.iter().all(|&s| s), "unreachable nodes");
-        // Each primitive's bounds lie in its leaf's box
-        for node in bvh.nodes.iter().filter(|n| n.n_prims > 0) {
-            let leaf = Bounds3 {
-                min: Vec3::from(node.min),
-                max: Vec3::from(node.max),
-            };
-            for prim in &bvh.primitives[node.offset as usize..][..node.n_prims as usize] {
-                let b = prim.shape.world_bound();
-                assert_eq!(leaf.union(&b), leaf);
-            }
-        }
     }
 
     #[test]
@@ -662,11 +702,12 @@ mod tests {
         let bvh = Bvh::build(prims, 4);
         let (depth, leaves, max_leaf) = stats(&bvh);
         eprintln!(
-            "depth {depth} leaves {leaves} max leaf {max_leaf} nodes {}",
-            bvh.nodes.len()
+            "depth {depth} leaves {leaves} max leaf {max_leaf} nodes {} groups {}",
+            bvh.nodes.len(),
+            bvh.groups.len()
         );
-        assert!(depth <= STACK_SIZE && max_leaf <= 4);
-        assert!(leaves >= (n * n) / 4);
+        assert!(depth <= STACK_SIZE && max_leaf <= MIN_LEAF_LIMIT);
+        assert!(leaves >= (n * n) / MIN_LEAF_LIMIT);
         // Count node visits for a ray straight down
         let mut visits = 0;
         let mut ray = Ray::new(Vec3::new(50.2, 70.2, 1.0), -Vec3::Z);

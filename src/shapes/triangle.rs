@@ -319,13 +319,13 @@ impl Triangle {
 /// once per ray instead of once per triangle changes no arithmetic.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct WatertightRay {
-    o: Vec3,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
-    sz: f32,
+    pub(crate) o: Vec3,
+    pub(crate) kx: usize,
+    pub(crate) ky: usize,
+    pub(crate) kz: usize,
+    pub(crate) sx: f32,
+    pub(crate) sy: f32,
+    pub(crate) sz: f32,
 }
 
 impl WatertightRay {
