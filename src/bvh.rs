@@ -8,11 +8,13 @@
 
 mod tri4;
 
+use std::sync::Arc;
+
 use glam::Vec3;
 
 use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
-use crate::shapes::{Hit, Shape, WatertightRay};
+use crate::shapes::{Hit, Shape, Triangle, TriangleMesh, WatertightRay};
 use tri4::TriGroup;
 
 /// No material (pbrt-v3's `""`/`"none"`/`"interface"` material: the surface only bounds media).
@@ -26,6 +28,58 @@ pub struct Primitive {
     pub material: u32,
     /// Index into the scene's lights of this primitive's area light.
     pub area_light: Option<u32>,
+}
+
+/// A whole triangle mesh with one material and no area lights: the primitives of its
+/// triangles without a [`Primitive`] each (pbrt-v3 makes a `GeometricPrimitive` per triangle).
+#[derive(Clone, Debug)]
+pub struct MeshPrimitive {
+    pub mesh: Arc<TriangleMesh>,
+    /// Index into the scene's materials, or [`NO_MATERIAL`].
+    pub material: u32,
+}
+
+/// One primitive of a [`Bvh`], found by its id.
+enum Prim<'a> {
+    One(&'a Primitive),
+    MeshTriangle(Triangle<&'a TriangleMesh>),
+}
+
+impl Prim<'_> {
+    fn world_bound(&self) -> Bounds3 {
+        match self {
+            Prim::One(p) => p.shape.world_bound(),
+            Prim::MeshTriangle(t) => t.world_bound(),
+        }
+    }
+
+    #[inline(always)]
+    fn intersect_hit(&self, ray: &Ray) -> Option<Hit> {
+        match self {
+            Prim::One(p) => p.shape.intersect_hit(ray),
+            Prim::MeshTriangle(t) => t.intersect_hit(ray),
+        }
+    }
+
+    fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        match self {
+            Prim::One(p) => p.shape.interaction(ray, hit),
+            Prim::MeshTriangle(t) => t.interaction(ray, hit),
+        }
+    }
+
+    /// The vertices of a triangle whose hits [`Triangle::intersect_hit`] never rejects, so
+    /// that a group of four tests it exactly.
+    fn groupable_vertices(&self) -> Option<[Vec3; 3]> {
+        match self {
+            Prim::One(Primitive {
+                shape: Shape::Triangle(t),
+                ..
+            }) if t.never_rejects_hits() => Some(t.mesh.vertices(t.index)),
+            Prim::MeshTriangle(t) if t.never_rejects_hits() => Some(t.mesh.vertices(t.index)),
+            _ => None,
+        }
+    }
 }
 
 /// pbrt-v3's `LinearBVHNode`: a leaf's first primitive and count, or an interior node's
@@ -70,7 +124,14 @@ const LEAF_COST_PER_PRIM: f32 = 0.5;
 
 #[derive(Debug, Default)]
 pub struct Bvh {
+    /// Primitives with ids `0..primitives.len()`.
     pub primitives: Vec<Primitive>,
+    /// Meshes whose triangles are the primitives after those, mesh by mesh.
+    pub meshes: Vec<MeshPrimitive>,
+    /// The id of each mesh's first triangle.
+    mesh_first: Vec<u32>,
+    /// The primitive ids of the leaves that are not `all_triangles`, leaf by leaf.
+    refs: Vec<u32>,
     nodes: Vec<LinearNode>,
     /// The triangles of the `all_triangles` leaves, four to a group: such leaves are tested
     /// without going through the shapes and their meshes.
@@ -97,17 +158,40 @@ impl Bvh {
     /// clamped to [1, 255]).
     #[must_use]
     pub fn build(primitives: Vec<Primitive>, max_prims_in_node: usize) -> Bvh {
-        if primitives.is_empty() {
-            return Bvh::default();
+        Bvh::build_with_meshes(primitives, Vec::new(), max_prims_in_node)
+    }
+
+    /// [`Bvh::build`] over `primitives` and the triangles of `meshes`; a hit's
+    /// `SurfaceInteraction::prim` is the primitive's id: its index in `primitives`, then the
+    /// triangles of the meshes in order.
+    #[must_use]
+    pub fn build_with_meshes(
+        primitives: Vec<Primitive>,
+        meshes: Vec<MeshPrimitive>,
+        max_prims_in_node: usize,
+    ) -> Bvh {
+        let mut mesh_first = Vec::with_capacity(meshes.len());
+        let mut total = primitives.len();
+        for m in &meshes {
+            mesh_first.push(total as u32);
+            total += m.mesh.triangle_count();
+        }
+        assert!(u32::try_from(total).is_ok(), "more than 2^32 primitives");
+        let mut bvh = Bvh {
+            primitives,
+            meshes,
+            mesh_first,
+            ..Bvh::default()
+        };
+        if total == 0 {
+            return bvh;
         }
         let max_prims = max_prims_in_node.clamp(MIN_LEAF_LIMIT, MAX_LEAF_PRIMS);
         // Initialize primitive information array for the primitives
-        let mut info: Vec<PrimInfo> = primitives
-            .iter()
-            .enumerate()
-            .map(|(i, p)| PrimInfo {
-                bounds: p.shape.world_bound(),
-                index: i as u32,
+        let mut info: Vec<PrimInfo> = (0..total as u32)
+            .map(|id| PrimInfo {
+                bounds: bvh.prim(id).world_bound(),
+                index: id,
             })
             .collect();
         // Build the tree straight into its depth-first array; leaves refer to positions in
@@ -117,51 +201,83 @@ impl Bvh {
         // the gaps are never written, so their pages never become resident.
         let mut sparse = zeroed_nodes(2 * info.len() - 1);
         let count = recursive_build(&mut info, 0, 0, max_prims, &mut sparse, 0);
-        // Reorder the primitives as the leaves reference them, in place
-        let mut order: Vec<u32> = info.iter().map(|pi| pi.index).collect();
+        let order: Vec<u32> = info.iter().map(|pi| pi.index).collect();
         drop(info);
-        let mut primitives = primitives;
-        permute_in_place(&mut primitives, &mut order);
-        drop(order);
         let mut nodes = Vec::with_capacity(count);
         close_gaps(&sparse, 0, &mut nodes);
         drop(sparse);
-        // Copy the vertices of leaves made only of triangles into groups of four
-        let triangles_only = |node: &LinearNode| {
-            primitives[node.offset as usize..][..node.n_prims as usize]
+        // Copy the vertices of leaves made only of triangles into groups of four; the other
+        // leaves keep their primitives' ids
+        let groupable = |node: &LinearNode| {
+            order[node.offset as usize..][..node.n_prims as usize]
                 .iter()
-                .all(|p| matches!(&p.shape, Shape::Triangle(t) if t.never_rejects_hits()))
+                .all(|&id| bvh.prim(id).groupable_vertices().is_some())
         };
-        let n_groups = nodes
-            .iter()
-            .filter(|n| n.n_prims > 0 && triangles_only(n))
-            .map(|n| (n.n_prims as usize).div_ceil(4))
-            .sum();
+        let (mut n_groups, mut n_refs) = (0, 0);
+        for node in nodes.iter().filter(|n| n.n_prims > 0) {
+            if groupable(node) {
+                n_groups += (node.n_prims as usize).div_ceil(4);
+            } else {
+                n_refs += node.n_prims as usize;
+            }
+        }
         let mut groups = Vec::with_capacity(n_groups);
+        let mut refs = Vec::with_capacity(n_refs);
         for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
-            if !triangles_only(node) {
-                continue;
-            }
-            let first = node.offset as usize;
-            let leaf = &primitives[first..first + node.n_prims as usize];
-            node.all_triangles = true;
-            node.offset = groups.len() as u32;
-            for (k, four) in leaf.chunks(4).enumerate() {
-                let tris: Vec<[Vec3; 3]> = four
-                    .iter()
-                    .map(|p| match &p.shape {
-                        Shape::Triangle(t) => t.mesh.vertices(t.index),
-                        _ => unreachable!("checked by triangles_only"),
-                    })
-                    .collect();
-                groups.push(TriGroup::new(&tris, (first + 4 * k) as u32));
+            let leaf = &order[node.offset as usize..][..node.n_prims as usize];
+            if groupable(node) {
+                node.all_triangles = true;
+                node.offset = groups.len() as u32;
+                for ids in leaf.chunks(4) {
+                    let mut tris = [[Vec3::ZERO; 3]; 4];
+                    for (tri, &id) in tris.iter_mut().zip(ids) {
+                        *tri = bvh.prim(id).groupable_vertices().expect("checked above");
+                    }
+                    groups.push(TriGroup::new(&tris[..ids.len()], ids));
+                }
+            } else {
+                node.offset = refs.len() as u32;
+                refs.extend_from_slice(leaf);
             }
         }
-        Bvh {
-            primitives,
-            nodes,
-            groups,
+        bvh.nodes = nodes;
+        bvh.groups = groups;
+        bvh.refs = refs;
+        bvh
+    }
+
+    /// The primitive with id `id`.
+    #[inline]
+    fn prim(&self, id: u32) -> Prim<'_> {
+        match self.primitives.get(id as usize) {
+            Some(p) => Prim::One(p),
+            None => {
+                let m = self.mesh_first.partition_point(|&first| first <= id) - 1;
+                Prim::MeshTriangle(Triangle {
+                    mesh: &*self.meshes[m].mesh,
+                    index: id - self.mesh_first[m],
+                })
+            }
         }
+    }
+
+    /// The material of primitive `id`: an index into the scene's materials, or
+    /// [`NO_MATERIAL`].
+    #[must_use]
+    pub fn material(&self, id: u32) -> u32 {
+        match self.primitives.get(id as usize) {
+            Some(p) => p.material,
+            None => {
+                let m = self.mesh_first.partition_point(|&first| first <= id) - 1;
+                self.meshes[m].material
+            }
+        }
+    }
+
+    /// The area light of primitive `id`, as an index into the scene's lights.
+    #[must_use]
+    pub fn area_light(&self, id: u32) -> Option<u32> {
+        self.primitives.get(id as usize).and_then(|p| p.area_light)
     }
 
     /// Bounds of everything in the hierarchy (empty when it has no primitives).
@@ -174,7 +290,7 @@ impl Bvh {
     }
 
     /// Closest hit; on a hit `ray.t_max` becomes its distance and `SurfaceInteraction::prim`
-    /// indexes [`Bvh::primitives`].
+    /// is the primitive's id (see [`Bvh::build_with_meshes`]).
     pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit)> = None;
         let tri_ray = WatertightRay::new(ray);
@@ -195,17 +311,17 @@ impl Bvh {
                     }
                 }
             } else {
-                for prim in first..first + count {
-                    if let Some(hit) = self.primitives[prim as usize].shape.intersect_hit(ray) {
+                for &id in &self.refs[first as usize..][..count as usize] {
+                    if let Some(hit) = self.prim(id).intersect_hit(ray) {
                         ray.t_max = hit.t;
-                        best = Some((prim, hit));
+                        best = Some((id, hit));
                     }
                 }
             }
             false
         });
         let (prim, hit) = best?;
-        let mut si = self.primitives[prim as usize].shape.interaction(ray, &hit);
+        let mut si = self.prim(prim).interaction(ray, &hit);
         si.prim = prim;
         Some(si)
     }
@@ -223,9 +339,9 @@ impl Bvh {
                     .enumerate()
                     .any(|(k, g)| g.any((count - 4 * k as u32).min(4), &tri_ray, ray.t_max))
             } else {
-                self.primitives[first as usize..(first + count) as usize]
+                self.refs[first as usize..][..count as usize]
                     .iter()
-                    .any(|p| p.shape.intersect_p(ray))
+                    .any(|&id| self.prim(id).intersect_hit(ray).is_some())
             };
             any
         });
@@ -537,24 +653,6 @@ fn partition(info: &mut [PrimInfo], pred: impl Fn(&PrimInfo) -> bool) -> usize {
     first
 }
 
-/// Rearranges `items` so that the new `items[k]` is the old `items[order[k]]`, by following
-/// the permutation's cycles with swaps (no second copy of `items`); `order` is used up.
-fn permute_in_place<T>(items: &mut [T], order: &mut [u32]) {
-    const DONE: u32 = u32::MAX;
-    for start in 0..items.len() {
-        let mut k = start;
-        while order[k] != DONE {
-            let src = order[k] as usize;
-            order[k] = DONE;
-            if src == start {
-                break;
-            }
-            items.swap(k, src);
-            k = src;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -577,24 +675,6 @@ mod tests {
             walk(&bvh.nodes, 0, 0, &mut acc);
         }
         acc
-    }
-
-    #[test]
-    fn permute_in_place_matches_a_gathered_copy() {
-        let mut rng = crate::rng::Rng::with_sequence(7);
-        for n in [0usize, 1, 2, 5, 64, 1000] {
-            // A random permutation (Fisher-Yates)
-            let mut order: Vec<u32> = (0..n as u32).collect();
-            for i in (1..n).rev() {
-                let j = (rng.uniform_f32() * (i + 1) as f32) as usize;
-                order.swap(i, j.min(i));
-            }
-            let items: Vec<u32> = (0..n as u32).map(|i| i * 10).collect();
-            let expected: Vec<u32> = order.iter().map(|&k| items[k as usize]).collect();
-            let mut permuted = items.clone();
-            permute_in_place(&mut permuted, &mut order.clone());
-            assert_eq!(permuted, expected, "n = {n}");
-        }
     }
 
     /// Enough triangles for the parallel build, whose sparse node array must close up into
@@ -634,10 +714,11 @@ mod tests {
             })
             .collect();
         let bvh = Bvh::build(prims, 4);
-        // Walk the tree: every node once, leaves covering the primitives 0..count (and the
-        // triangle groups) in order, each primitive inside its leaf's box
+        // Walk the tree: every node once, leaves covering the triangle groups in order and
+        // the primitives 0..count once each, each primitive inside its leaf's box
         let mut seen = vec![false; bvh.nodes.len()];
-        let (mut next_prim, mut next_group) = (0, 0);
+        let mut prim_seen = vec![false; count];
+        let mut next_group = 0;
         let mut stack = vec![0usize];
         while let Some(i) = stack.pop() {
             let again = std::mem::replace(&mut seen[i], true);
@@ -651,18 +732,23 @@ mod tests {
                     min: Vec3::from(node.min),
                     max: Vec3::from(node.max),
                 };
-                for prim in &bvh.primitives[next_prim..][..node.n_prims as usize] {
-                    let b = prim.shape.world_bound();
+                let ids = bvh
+                    .leaf_groups(node.offset, node.n_prims as u32)
+                    .iter()
+                    .flat_map(|g| g.prim)
+                    .take(node.n_prims as usize);
+                for id in ids {
+                    assert!(!std::mem::replace(&mut prim_seen[id as usize], true));
+                    let b = bvh.prim(id).world_bound();
                     assert_eq!(leaf.union(&b), leaf);
                 }
-                next_prim += node.n_prims as usize;
             } else {
                 assert!(node.offset as usize > i + 1);
                 stack.push(node.offset as usize);
                 stack.push(i + 1);
             }
         }
-        assert_eq!(next_prim, count);
+        assert!(prim_seen.iter().all(|&s| s), "primitives in no leaf");
         assert_eq!(next_group, bvh.groups.len());
         assert!(seen.iter().all(|&s| s), "unreachable nodes");
     }

@@ -241,7 +241,7 @@ impl Whitted<'_> {
                 None
             };
             match hit {
-                Some(hit) if scene.bvh.primitives[hit.prim as usize].material != NO_MATERIAL => {
+                Some(hit) if scene.bvh.material(hit.prim) != NO_MATERIAL => {
                     break hit;
                 }
                 Some(hit) => {
@@ -256,13 +256,12 @@ impl Whitted<'_> {
                 }
             }
         };
-        let prim = &scene.bvh.primitives[si.prim as usize];
-        let material = &scene.materials[prim.material as usize];
+        let material = &scene.materials[scene.bvh.material(si.prim) as usize];
         let bsdf = material.compute_bsdf(&si, TransportMode::Radiance);
         let wo = si.it.wo;
         let n = si.shading.n;
         // Compute emitted light if the ray hit an area light source
-        if let Some(a) = prim.area_light {
+        if let Some(a) = scene.bvh.area_light(si.prim) {
             if let Light::DiffuseArea(area) = &scene.lights[a as usize] {
                 l += area.l(&si.it, wo);
             }

@@ -6,7 +6,7 @@ mod shapes_common;
 use std::sync::Arc;
 
 use glam::Vec3;
-use pbrt_rs::bvh::{Bvh, Primitive, NO_MATERIAL};
+use pbrt_rs::bvh::{Bvh, MeshPrimitive, Primitive, NO_MATERIAL};
 use pbrt_rs::geometry::{Ray, Transform};
 use pbrt_rs::shapes::{Shape, Triangle, TriangleMesh};
 use proptest::prelude::{prop_assert, prop_assert_eq, proptest, ProptestConfig};
@@ -108,6 +108,66 @@ proptest! {
                     prop_assert_eq!(direct.it.p, si.it.p);
                 }
                 (e, g) => prop_assert!(false, "brute force {:?}, bvh {:?}", e, g.map(|s| s.prim)),
+            }
+        }
+    }
+}
+
+/// A mesh stored whole (no primitive per triangle) gives the same hits as its triangles one
+/// by one, under the ids `build_with_meshes` documents, and its material.
+#[test]
+fn whole_meshes_match_triangles_one_by_one() {
+    for seed in 0..12u64 {
+        let n = 50 + 37 * seed as usize;
+        let shapes = soup(seed, n, 3.0);
+        let Shape::Triangle(first) = &shapes[0] else {
+            unreachable!("the soup starts with its triangles")
+        };
+        let mesh = first.mesh.clone();
+        let one_by_one = Bvh::build(prims(shapes.clone()), 4);
+        let others: Vec<Primitive> = shapes[n..]
+            .iter()
+            .map(|shape| Primitive {
+                shape: shape.clone(),
+                material: 3,
+                area_light: None,
+            })
+            .collect();
+        let n_others = others.len() as u32;
+        let meshes = vec![MeshPrimitive { mesh, material: 7 }];
+        let whole = Bvh::build_with_meshes(others, meshes, 4);
+        // Ids in `whole`: the other shapes, then the triangles
+        let to_one_by_one = |id: u32| {
+            if id < n_others {
+                n as u32 + id
+            } else {
+                id - n_others
+            }
+        };
+        let mut rng = Rng::new(seed);
+        for _ in 0..400 {
+            let o = rng.v3(-6.0, 6.0);
+            let ray = Ray::new(o, rng.v3(-3.0, 3.0) - o);
+            let (mut r1, mut r2) = (ray, ray);
+            let a = one_by_one.intersect(&mut r1);
+            let b = whole.intersect(&mut r2);
+            assert_eq!(r1.t_max, r2.t_max);
+            assert_eq!(one_by_one.intersect_p(&ray), whole.intersect_p(&ray));
+            match (a, b) {
+                (None, None) => {}
+                (Some(a), Some(b)) => {
+                    assert_eq!(a.it.p, b.it.p);
+                    assert_eq!(a.shading.n, b.shading.n);
+                    if to_one_by_one(b.prim) == a.prim {
+                        let expected = if b.prim < n_others { 3 } else { 7 };
+                        assert_eq!(whole.material(b.prim), expected);
+                    }
+                }
+                (a, b) => panic!(
+                    "one by one {:?}, whole {:?}",
+                    a.map(|s| s.prim),
+                    b.map(|s| s.prim)
+                ),
             }
         }
     }

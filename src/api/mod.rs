@@ -17,7 +17,7 @@ mod shapes;
 
 use materials::make_material;
 pub use materials::spectrum_to_rgb;
-use shapes::transform_shape;
+use shapes::{transform_mesh, transform_shape, Made};
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -29,7 +29,7 @@ use pbrt_parser::{
     ActiveTransform, Diagnostic, Loc, ParamSet, ParserTarget, Severity, SpectrumValue,
 };
 
-use crate::bvh::{Bvh, Primitive, NO_MATERIAL};
+use crate::bvh::{Bvh, MeshPrimitive, Primitive, NO_MATERIAL};
 use crate::camera::{Camera, CameraParams};
 use crate::film::{Bounds2i, Film};
 use crate::filters::Filter;
@@ -114,12 +114,27 @@ pub struct SceneBuilder {
     integrator: Option<(String, ParamSet, Loc)>,
     // World contents
     materials: Vec<Material>,
-    primitives: Vec<Primitive>,
+    primitives: Geometry,
     lights: Vec<Light>,
-    instances: HashMap<String, Vec<Primitive>>,
-    current_instance: Option<(String, Vec<Primitive>)>,
+    instances: HashMap<String, Geometry>,
+    current_instance: Option<(String, Geometry)>,
     world_ended: bool,
     animated_warned: bool,
+}
+
+/// The primitives a scene or an object instance collects: shapes one by one, and whole
+/// meshes without area lights.
+#[derive(Default)]
+struct Geometry {
+    prims: Vec<Primitive>,
+    meshes: Vec<MeshPrimitive>,
+}
+
+impl Geometry {
+    fn extend(&mut self, other: Geometry) {
+        self.prims.extend(other.prims);
+        self.meshes.extend(other.meshes);
+    }
 }
 
 impl SceneBuilder {
@@ -161,7 +176,7 @@ impl SceneBuilder {
             filter: None,
             integrator: None,
             materials,
-            primitives: Vec::new(),
+            primitives: Geometry::default(),
             lights: Vec::new(),
             instances: HashMap::new(),
             current_instance: None,
@@ -238,7 +253,7 @@ impl SceneBuilder {
         self.ctm[0]
     }
 
-    fn add_primitives(&mut self, prims: Vec<Primitive>, lights: Vec<Light>, loc: &Loc) {
+    fn add_primitives(&mut self, prims: Geometry, lights: Vec<Light>, loc: &Loc) {
         if let Some((_, inst)) = &mut self.current_instance {
             inst.extend(prims);
             if !lights.is_empty() {
@@ -424,9 +439,23 @@ impl ParserTarget for SceneBuilder {
         }
         let material = self.material_for_shape(&params);
         self.report_unused(&params);
+        let area = self.gs.area_light.clone();
+        if let (Made::Mesh(mesh), None) = (&shapes, &area) {
+            // No area lights: the mesh's triangles need no primitive each
+            let meshes = vec![MeshPrimitive {
+                mesh: mesh.clone(),
+                material,
+            }];
+            let geometry = Geometry {
+                prims: Vec::new(),
+                meshes,
+            };
+            self.add_primitives(geometry, Vec::new(), loc);
+            return;
+        }
+        let shapes = shapes.into_shapes();
         let mut prims = Vec::with_capacity(shapes.len());
         let mut lights = Vec::new();
-        let area = self.gs.area_light.clone();
         for shape in shapes {
             let mut area_light = None;
             if let Some((aname, aparams, aloc)) = &area {
@@ -443,7 +472,11 @@ impl ParserTarget for SceneBuilder {
                 area_light,
             });
         }
-        self.add_primitives(prims, lights, loc);
+        let geometry = Geometry {
+            prims,
+            meshes: Vec::new(),
+        };
+        self.add_primitives(geometry, lights, loc);
     }
 
     fn material(&mut self, name: &str, params: ParamSet, loc: &Loc) {
@@ -616,7 +649,7 @@ impl ParserTarget for SceneBuilder {
         if self.current_instance.is_some() {
             self.error(loc, "ObjectBegin called inside of instance definition");
         }
-        self.current_instance = Some((name.to_string(), Vec::new()));
+        self.current_instance = Some((name.to_string(), Geometry::default()));
     }
 
     fn object_end(&mut self, loc: &Loc) {
@@ -638,21 +671,30 @@ impl ParserTarget for SceneBuilder {
             return;
         }
         let t = self.object_to_world(loc);
-        let Some(prims) = self.instances.get(name) else {
+        let Some(instance) = self.instances.get(name) else {
             self.error(loc, format!("Unable to find instance named \"{name}\""));
             return;
         };
         // Instances are flattened: their shapes are copied with the instance transform applied.
-        let mut meshes = HashMap::new();
-        let copies: Vec<Primitive> = prims
+        let mut copied = HashMap::new();
+        let prims = instance
+            .prims
             .iter()
             .map(|p| Primitive {
-                shape: transform_shape(&p.shape, &t, &mut meshes),
+                shape: transform_shape(&p.shape, &t, &mut copied),
                 material: p.material,
                 area_light: None,
             })
             .collect();
-        self.primitives.extend(copies);
+        let meshes = instance
+            .meshes
+            .iter()
+            .map(|m| MeshPrimitive {
+                mesh: transform_mesh(&m.mesh, &t, &mut copied),
+                material: m.material,
+            })
+            .collect();
+        self.primitives.extend(Geometry { prims, meshes });
     }
 
     fn warning(&mut self, d: Diagnostic) {

@@ -114,7 +114,8 @@ impl SceneBuilder {
         if self.error_count() > 0 {
             return Err(self.diagnostics);
         }
-        let bvh = Bvh::build(std::mem::take(&mut self.primitives), 4);
+        let Geometry { prims, meshes } = std::mem::take(&mut self.primitives);
+        let bvh = Bvh::build_with_meshes(prims, meshes, 4);
         let scene = Scene::new(
             bvh,
             std::mem::take(&mut self.lights),

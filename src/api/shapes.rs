@@ -4,8 +4,8 @@
 use super::*;
 
 impl SceneBuilder {
-    /// pbrt-v3 `MakeShapes`: the shapes a `Shape` directive makes, or an error to report.
-    pub(super) fn make_shapes(&mut self, name: &str, params: &ParamSet, loc: &Loc) -> Vec<Shape> {
+    /// pbrt-v3 `MakeShapes`: the shapes a `Shape` directive makes (none after an error).
+    pub(super) fn make_shapes(&mut self, name: &str, params: &ParamSet, loc: &Loc) -> Made {
         let o2w = self.object_to_world(loc);
         let reverse = self.gs.reverse_orientation;
         match name {
@@ -19,11 +19,11 @@ impl SceneBuilder {
                         loc,
                         format!("sphere radius {radius} is not positive; skipping the shape"),
                     );
-                    return Vec::new();
+                    return Made::Shapes(Vec::new());
                 }
-                vec![Shape::Sphere(Arc::new(Sphere::new(
+                Made::Shapes(vec![Shape::Sphere(Arc::new(Sphere::new(
                     &o2w, reverse, radius, z_min, z_max, phi_max,
-                )))]
+                )))])
             }
             "disk" => {
                 let height = params.find_one_float("height", 0.0);
@@ -35,17 +35,17 @@ impl SceneBuilder {
                         loc,
                         format!("disk radius {radius} is not positive; skipping the shape"),
                     );
-                    return Vec::new();
+                    return Made::Shapes(Vec::new());
                 }
-                vec![Shape::Disk(Arc::new(Disk::new(
+                Made::Shapes(vec![Shape::Disk(Arc::new(Disk::new(
                     &o2w, reverse, height, radius, inner, phi_max,
-                )))]
+                )))])
             }
             "trianglemesh" => match self.triangle_mesh_from_params(params, loc) {
                 Some((indices, p, n, s, uv)) => {
                     self.mesh_shapes(&o2w, reverse, indices, p, n, s, uv, loc)
                 }
-                None => Vec::new(),
+                None => Made::Shapes(Vec::new()),
             },
             "plymesh" | "objmesh" => {
                 let filename = params.find_one_string("filename", "");
@@ -54,7 +54,7 @@ impl SceneBuilder {
                         loc,
                         format!("\"string filename\" is required for \"{name}\""),
                     );
-                    return Vec::new();
+                    return Made::Shapes(Vec::new());
                 }
                 // Windows-style separators in real scene files
                 let path = loc.dir().join(filename.replace('\\', "/"));
@@ -84,7 +84,7 @@ impl SceneBuilder {
                     }
                     Err(e) => {
                         self.error(loc, e.to_string());
-                        Vec::new()
+                        Made::Shapes(Vec::new())
                     }
                 }
             }
@@ -94,11 +94,11 @@ impl SceneBuilder {
                     loc,
                     format!("shape \"{name}\" is not supported by pbrt-rs; skipping it"),
                 );
-                Vec::new()
+                Made::Shapes(Vec::new())
             }
             _ => {
                 self.warn(loc, format!("Shape \"{name}\" unknown."));
-                Vec::new()
+                Made::Shapes(Vec::new())
             }
         }
     }
@@ -195,7 +195,7 @@ impl SceneBuilder {
         s: Option<Vec<Vec3>>,
         uv: Option<Vec<Vec2>>,
         loc: &Loc,
-    ) -> Vec<Shape> {
+    ) -> Made {
         if let Some(i) = p.iter().position(|v| !v.is_finite()) {
             self.warn(loc, format!("mesh vertex {i} is not finite"));
         }
@@ -217,15 +217,9 @@ impl SceneBuilder {
                 ),
             );
         }
-        let mesh = Arc::new(TriangleMesh::new(o2w, reverse, indices, p, n, s, uv));
-        (0..mesh.triangle_count() as u32)
-            .map(|index| {
-                Shape::Triangle(Triangle {
-                    mesh: mesh.clone(),
-                    index,
-                })
-            })
-            .collect()
+        Made::Mesh(Arc::new(TriangleMesh::new(
+            o2w, reverse, indices, p, n, s, uv,
+        )))
     }
 
     /// pbrt-v3 `MakeAreaLight` for one shape; reports unused parameters once per directive.
@@ -275,6 +269,64 @@ pub(super) fn to_vec2s(v: &[f32]) -> Vec<Vec2> {
     v.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect()
 }
 
+/// What a `Shape` directive makes: shapes, or a whole triangle mesh (one shape per triangle).
+pub(super) enum Made {
+    Shapes(Vec<Shape>),
+    Mesh(Arc<TriangleMesh>),
+}
+
+impl Made {
+    pub(super) fn is_empty(&self) -> bool {
+        match self {
+            Made::Shapes(shapes) => shapes.is_empty(),
+            Made::Mesh(mesh) => mesh.triangle_count() == 0,
+        }
+    }
+
+    /// One shape per triangle for a mesh.
+    pub(super) fn into_shapes(self) -> Vec<Shape> {
+        match self {
+            Made::Shapes(shapes) => shapes,
+            Made::Mesh(mesh) => (0..mesh.triangle_count() as u32)
+                .map(|index| {
+                    Shape::Triangle(Triangle {
+                        mesh: mesh.clone(),
+                        index,
+                    })
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Applies an instance transform to a mesh defined inside `ObjectBegin`/`ObjectEnd`, once
+/// per mesh (`meshes` holds the copies made so far).
+pub(super) fn transform_mesh(
+    mesh: &Arc<TriangleMesh>,
+    t: &Transform,
+    meshes: &mut HashMap<*const TriangleMesh, Arc<TriangleMesh>>,
+) -> Arc<TriangleMesh> {
+    meshes
+        .entry(Arc::as_ptr(mesh))
+        .or_insert_with(|| {
+            let m = &**mesh;
+            Arc::new(TriangleMesh {
+                indices: m.indices.clone(),
+                p: m.p.iter().map(|&p| t.point(p)).collect(),
+                n: m.n
+                    .as_ref()
+                    .map(|n| n.iter().map(|&n| t.normal(n)).collect()),
+                s: m.s
+                    .as_ref()
+                    .map(|s| s.iter().map(|&s| t.vector(s)).collect()),
+                uv: m.uv.clone(),
+                reverse_orientation: m.reverse_orientation,
+                transform_swaps_handedness: m.transform_swaps_handedness ^ t.swaps_handedness(),
+            })
+        })
+        .clone()
+}
+
 /// Applies an instance transform to a shape defined inside `ObjectBegin`/`ObjectEnd`.
 pub(super) fn transform_shape(
     shape: &Shape,
@@ -282,32 +334,10 @@ pub(super) fn transform_shape(
     meshes: &mut HashMap<*const TriangleMesh, Arc<TriangleMesh>>,
 ) -> Shape {
     match shape {
-        Shape::Triangle(tri) => {
-            let mesh = meshes
-                .entry(Arc::as_ptr(&tri.mesh))
-                .or_insert_with(|| {
-                    let m = &tri.mesh;
-                    Arc::new(TriangleMesh {
-                        indices: m.indices.clone(),
-                        p: m.p.iter().map(|&p| t.point(p)).collect(),
-                        n: m.n
-                            .as_ref()
-                            .map(|n| n.iter().map(|&n| t.normal(n)).collect()),
-                        s: m.s
-                            .as_ref()
-                            .map(|s| s.iter().map(|&s| t.vector(s)).collect()),
-                        uv: m.uv.clone(),
-                        reverse_orientation: m.reverse_orientation,
-                        transform_swaps_handedness: m.transform_swaps_handedness
-                            ^ t.swaps_handedness(),
-                    })
-                })
-                .clone();
-            Shape::Triangle(Triangle {
-                mesh,
-                index: tri.index,
-            })
-        }
+        Shape::Triangle(tri) => Shape::Triangle(Triangle {
+            mesh: transform_mesh(&tri.mesh, t, meshes),
+            index: tri.index,
+        }),
         Shape::Sphere(s) => {
             let o2w = *t * s.object_to_world;
             let mut n = (**s).clone();

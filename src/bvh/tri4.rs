@@ -14,16 +14,16 @@ use crate::shapes::{intersect_watertight_with, WatertightRay};
 #[repr(C, align(16))]
 pub(super) struct TriGroup {
     v: [[Vec4; 3]; 3],
-    prim: [u32; 4],
+    pub(super) prim: [u32; 4],
 }
 
 impl TriGroup {
-    /// The triangles `tris` (at most four), which are primitives `first..`.
-    pub(super) fn new(tris: &[[Vec3; 3]], first: u32) -> TriGroup {
+    /// The triangles `tris` (at most four), which are primitives `ids`.
+    pub(super) fn new(tris: &[[Vec3; 3]], ids: &[u32]) -> TriGroup {
         let mut v = [[[0.0f32; 4]; 3]; 3];
         let mut prim = [0; 4];
         for (lane, tri) in tris.iter().enumerate() {
-            prim[lane] = first + lane as u32;
+            prim[lane] = ids[lane];
             for (j, p) in tri.iter().enumerate() {
                 for axis in 0..3 {
                     v[j][axis][lane] = p[axis];

@@ -35,10 +35,11 @@ use glam::{Vec2, Vec3};
 use crate::geometry::{face_forward, Bounds3, Ray, Transform};
 use crate::interaction::{Interaction, Shading, SurfaceInteraction};
 
-/// One triangle of a mesh.
+/// One triangle of a mesh; `M` is how the mesh is held (shared, or borrowed by the BVH for
+/// the triangles of a mesh it stores whole).
 #[derive(Clone, Debug)]
-pub struct Triangle {
-    pub mesh: Arc<TriangleMesh>,
+pub struct Triangle<M = Arc<TriangleMesh>> {
+    pub mesh: M,
     pub index: u32,
 }
 

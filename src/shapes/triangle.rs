@@ -127,7 +127,7 @@ fn partial_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
     Some(coordinate_system(ng.normalize()))
 }
 
-impl Triangle {
+impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
     #[must_use]
     pub fn world_bound(&self) -> Bounds3 {
         let [p0, p1, p2] = self.mesh.vertices(self.index);
