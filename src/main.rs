@@ -136,8 +136,22 @@ fn cat_main(scenes: &[PathBuf]) -> ExitCode {
             return ExitCode::FAILURE;
         }
     }
-    print!("{}", writer.finish());
-    ExitCode::SUCCESS
+    write_stdout(&writer.finish())
+}
+
+/// Writes `text` to standard output; a closed pipe (`pbrt-rs --cat scene | head`) or any
+/// other write error ends the command with a failure status instead of a panic.
+fn write_stdout(text: &str) -> ExitCode {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("error: cannot write to standard output: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn imgdiff_main(cli: ImgdiffCli) -> ExitCode {
@@ -156,18 +170,22 @@ fn imgdiff_main(cli: ImgdiffCli) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    println!("MSE        {:.6e}", stats.mse);
-    println!("relMSE     {:.6e}", stats.rel_mse);
-    println!("MAE        {:.6e}", stats.mae);
-    println!("mean A     {:.6}", stats.mean_a);
-    println!("mean B     {:.6}", stats.mean_b);
-    println!("mean ratio {:.6}", stats.mean_ratio);
-    println!("max |A-B|  {:.6e}", stats.max_abs);
     let (bx, by, rel) = stats.worst_block;
-    println!(
-        "worst 8x8 block at pixel ({}, {}): relative difference of means {:.4}",
-        bx, by, rel
+    let report = format!(
+        "MSE        {:.6e}\nrelMSE     {:.6e}\nMAE        {:.6e}\nmean A     {:.6}\n\
+         mean B     {:.6}\nmean ratio {:.6}\nmax |A-B|  {:.6e}\n\
+         worst 8x8 block at pixel ({bx}, {by}): relative difference of means {rel:.4}\n",
+        stats.mse,
+        stats.rel_mse,
+        stats.mae,
+        stats.mean_a,
+        stats.mean_b,
+        stats.mean_ratio,
+        stats.max_abs,
     );
+    if write_stdout(&report) != ExitCode::SUCCESS {
+        return ExitCode::FAILURE;
+    }
     if let Some(out) = cli.diff {
         if let Err(e) = imageio::write_image(&out, &imgdiff::difference_image(&a, &b)) {
             eprintln!("error: {}: {e}", out.display());
@@ -190,7 +208,9 @@ fn bench_main(cli: BenchCli) -> ExitCode {
         if let Some(m) = &cli.manifest {
             points.extend(bench::pbrt_v3_points(m, &cli.scene, &reference)?);
         }
-        print!("{}", bench::table(&points));
+        if write_stdout(&bench::table(&points)) != ExitCode::SUCCESS {
+            return Err("cannot write the table to standard output".into());
+        }
         let write = |p: &Path, text: String| {
             std::fs::write(p, text).map_err(|e| format!("{}: {e}", p.display()))
         };

@@ -90,3 +90,25 @@ fn imgdiff_refuses_images_of_different_sizes() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A reader that closes the pipe early (`pbrt-rs --cat big.pbrt | head`) ends the command
+/// without a panic.
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    use std::process::Stdio;
+    // Enough text to fill any pipe buffer
+    let scene = scratch("long.pbrt");
+    std::fs::write(&scene, "Translate 1 2 3\n".repeat(200_000)).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pbrt-rs"))
+        .arg("--cat")
+        .arg(&scene)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+}
