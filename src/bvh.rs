@@ -199,13 +199,14 @@ impl Bvh {
         // A tree over n primitives has at most 2n - 1 nodes. Subtrees built in parallel each
         // get the room their size could need, which leaves gaps that are closed afterwards;
         // the gaps are never written, so their pages never become resident.
-        let mut sparse = zeroed_nodes(2 * info.len() - 1);
-        let count = recursive_build(&mut info, 0, 0, max_prims, &mut sparse, 0);
+        let mut room = SparseNodes::new(2 * info.len() - 1);
+        let sparse = room.nodes();
+        let count = recursive_build(&mut info, 0, 0, max_prims, sparse, 0);
         let order: Vec<u32> = info.iter().map(|pi| pi.index).collect();
         drop(info);
         let mut nodes = Vec::with_capacity(count);
-        close_gaps(&sparse, 0, &mut nodes);
-        drop(sparse);
+        close_gaps(sparse, 0, &mut nodes);
+        drop(room);
         // Copy the vertices of leaves made only of triangles into groups of four; the other
         // leaves keep their primitives' ids
         let groupable = |node: &LinearNode| {
@@ -461,19 +462,35 @@ fn write_leaf(nodes: &mut [LinearNode], bounds: Bounds3, first: usize, count: us
     1
 }
 
-/// `n` all-zero nodes in freshly zeroed memory, so that pages never written are never
-/// resident (a `vec![LinearNode::default(); n]` would write them all).
-fn zeroed_nodes(n: usize) -> Vec<LinearNode> {
-    let layout = std::alloc::Layout::array::<LinearNode>(n).expect("node array size overflows");
-    // SAFETY: the layout has non-zero size (n >= 1, nodes are 32 bytes); all-zero bytes are a
-    // valid LinearNode (floats, integers and `false`); the pointer comes from the global
-    // allocator with exactly the layout a `Vec` of capacity `n` uses.
-    unsafe {
-        let ptr = std::alloc::alloc_zeroed(layout).cast::<LinearNode>();
-        if ptr.is_null() {
-            std::alloc::handle_alloc_error(layout);
+/// Room for `n` all-zero nodes in freshly zeroed memory, so that pages never written are
+/// never resident (a `vec![LinearNode::default(); n]` would write them all, and so would a
+/// zeroed allocation with the nodes' 32-byte alignment, which the system allocator clears
+/// by hand; 16-byte-aligned zeroed memory comes straight from `calloc`).
+struct SparseNodes {
+    backing: Vec<[u128; 2]>,
+    /// Bytes from the start of `backing` to the first 32-byte boundary (0 or 16).
+    skip: usize,
+    n: usize,
+}
+
+impl SparseNodes {
+    fn new(n: usize) -> SparseNodes {
+        let backing = vec![[0u128; 2]; n + 1];
+        let skip = backing.as_ptr().cast::<u8>().align_offset(32);
+        assert!(skip < 32, "no 32-byte boundary in the node array");
+        SparseNodes { backing, skip, n }
+    }
+
+    fn nodes(&mut self) -> &mut [LinearNode] {
+        // SAFETY: `backing` holds 32 (n + 1) bytes, so `skip` (< 32) plus 32 n bytes stay
+        // inside it; the pointer is 32-byte aligned as LinearNode requires; all-zero bytes
+        // (and anything written through this slice) are valid LinearNodes (floats, integers
+        // and bools written as such); the slice borrows `self` mutably, so nothing else
+        // reads `backing` meanwhile.
+        unsafe {
+            let first = self.backing.as_mut_ptr().cast::<u8>().add(self.skip);
+            std::slice::from_raw_parts_mut(first.cast::<LinearNode>(), self.n)
         }
-        Vec::from_raw_parts(ptr, n, n)
     }
 }
 
