@@ -9,31 +9,49 @@
 //!       | ^
 //! ```
 
+use std::borrow::Cow;
 use std::fmt;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
-/// A scene file's text, kept alive by the [`Loc`]s that point into it.
+use crate::source::FileLine;
+
+/// A scene file (or in-memory text) that [`Loc`]s point into.
+///
+/// A file's text is not kept: [`Loc::line_text`] re-reads the one line it needs. Only text
+/// given to [`crate::parse_str`] is kept, since its caller has it in memory anyway.
 pub struct SourceFile {
     /// The path as given (or the name passed to [`crate::parse_str`]).
     pub path: PathBuf,
     /// Directory that relative file names in this file resolve against.
     pub dir: PathBuf,
-    /// The full text.
-    pub text: String,
-    /// Offsets of line starts, built on first use by [`Loc::line_text`].
-    line_starts: OnceLock<Vec<usize>>,
+    /// The full text for in-memory sources; `None` for a file on disk.
+    text: Option<String>,
 }
 
 impl SourceFile {
-    /// Wraps a file's text; `dir` is where its relative file names resolve.
+    /// Wraps in-memory text; `dir` is where its relative file names resolve.
     pub fn new(path: PathBuf, dir: PathBuf, text: String) -> Self {
         SourceFile {
             path,
             dir,
-            text,
-            line_starts: OnceLock::new(),
+            text: Some(text),
         }
+    }
+
+    /// A file on disk at `path`, read when its lines are needed.
+    pub fn on_disk(path: PathBuf, dir: PathBuf) -> Self {
+        SourceFile {
+            path,
+            dir,
+            text: None,
+        }
+    }
+
+    /// The text, if it is held in memory (see [`SourceFile::new`]).
+    #[must_use]
+    pub fn text(&self) -> Option<&str> {
+        self.text.as_deref()
     }
 }
 
@@ -54,9 +72,21 @@ pub struct Loc {
     pub file: Arc<SourceFile>,
     pub line: u32,
     pub col: u32,
+    /// Byte offset of the start of the line in the file, to re-read it.
+    line_start: usize,
 }
 
 impl Loc {
+    /// Line `line`, column `col` of `file`; the line starts at byte `line_start`.
+    pub(crate) fn new(file: Arc<SourceFile>, line: u32, col: u32, line_start: usize) -> Loc {
+        Loc {
+            file,
+            line,
+            col,
+            line_start,
+        }
+    }
+
     /// The directory containing the file, for resolving relative file names.
     #[must_use]
     pub fn dir(&self) -> &Path {
@@ -64,34 +94,35 @@ impl Loc {
     }
 
     /// The text of the source line (without its line ending), or `""`.
+    ///
+    /// For a file on disk the line is read again from the file; if that fails, or the file
+    /// has changed since it was parsed, the result is `""` or whatever is there now.
     #[must_use]
-    pub fn line_text(&self) -> &str {
-        if self.line == 0 {
-            return "";
+    pub fn line_text(&self) -> Cow<'_, str> {
+        match (self.line, self.file.text()) {
+            (0, _) => Cow::Borrowed(""),
+            (_, Some(text)) => Cow::Borrowed(memory_line(text, self.line_start)),
+            (_, None) => Cow::Owned(self.line_chars().collect()),
         }
-        let text = self.file.text.as_str();
-        let starts = self.file.line_starts.get_or_init(|| {
-            std::iter::once(0)
-                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
-                .collect()
-        });
-        let i = self.line as usize - 1;
-        let (Some(&start), end) = (starts.get(i), starts.get(i + 1)) else {
-            return "";
-        };
-        let line = &text[start..end.map_or(text.len(), |e| e - 1)];
-        line.strip_suffix('\r').unwrap_or(line)
+    }
+
+    /// The characters of [`Loc::line_text`], read from a file only as far as they are used.
+    fn line_chars(&self) -> Box<dyn Iterator<Item = char> + '_> {
+        match (self.line, self.file.text()) {
+            (0, _) => Box::new(std::iter::empty()),
+            (_, Some(text)) => Box::new(memory_line(text, self.line_start).chars()),
+            (_, None) => Box::new(strip_final_cr(FileLine::open(
+                &self.file.path,
+                self.line_start,
+            ))),
+        }
     }
 
     /// A location for diagnostics that do not come from a file.
     #[must_use]
     pub fn unknown() -> Loc {
         let file = SourceFile::new(PathBuf::from("<unknown>"), PathBuf::new(), String::new());
-        Loc {
-            file: Arc::new(file),
-            line: 0,
-            col: 0,
-        }
+        Loc::new(Arc::new(file), 0, 0, 0)
     }
 
     /// True for [`Loc::unknown`].
@@ -169,7 +200,7 @@ impl fmt::Display for Diagnostic {
         if !self.loc.is_unknown() {
             let num = self.loc.line.to_string();
             let pad = " ".repeat(num.len());
-            let (text, caret) = source_window(self.loc.line_text(), self.loc.col as usize);
+            let (text, caret) = source_excerpt(self.loc.line_chars(), self.loc.col as usize);
             write!(f, "\n {num} | {text}\n {pad} | {caret}^")?;
         }
         for (loc, msg) in &self.notes {
@@ -199,12 +230,36 @@ fn printable(s: &str) -> String {
 /// Longest source excerpt shown under a message, in characters.
 const MAX_EXCERPT: usize = 100;
 
+/// The line of `text` that starts at byte `start`, without its line ending (`""` if `start`
+/// is not a line start in `text`).
+fn memory_line(text: &str, start: usize) -> &str {
+    let rest = text.get(start..).unwrap_or("");
+    let line = rest.split('\n').next().unwrap_or("");
+    line.strip_suffix('\r').unwrap_or(line)
+}
+
+/// `chars` without a `\r` at the very end (the `\r` of a `\r\n` line ending).
+fn strip_final_cr(chars: impl Iterator<Item = char>) -> impl Iterator<Item = char> {
+    let mut chars = chars.peekable();
+    std::iter::from_fn(move || {
+        let c = chars.next()?;
+        (c != '\r' || chars.peek().is_some()).then_some(c)
+    })
+}
+
 /// The part of `line` to show and the indentation of the caret under
 /// column `col`. Long lines (inline meshes) are cut around the column.
+#[cfg(test)]
 fn source_window(line: &str, col: usize) -> (String, String) {
+    source_excerpt(line.chars(), col)
+}
+
+/// The excerpt and caret of `source_window` for the line whose characters are `line`,
+/// consuming no more of them than it shows.
+fn source_excerpt(line: impl Iterator<Item = char>, col: usize) -> (String, String) {
     let col = col.max(1);
     let skip = col.saturating_sub(MAX_EXCERPT / 2);
-    let mut rest = line.chars().skip(skip);
+    let mut rest = line.skip(skip);
     let shown: String = printable(&rest.by_ref().take(MAX_EXCERPT).collect::<String>());
     let mut text = if skip > 0 {
         "...".to_string()

@@ -1,12 +1,13 @@
-//! Tokenizer for pbrt-v3 scene files, built from nom parsers.
+//! Tokenizer for pbrt-v3 scene files.
 //!
 //! pbrt-v3 has four kinds of token: `[`, `]`, quoted strings (with `\n`,
 //! `\t`, `\\`, `\"`... escapes) and bare words, which are directive names
 //! or numbers (`1`, `-.5`, `+3`, `1e-3`, `2.E4`). Whitespace and `#`
-//! comments separate tokens. Tokens are byte ranges into the file text, so
-//! lexing allocates nothing.
+//! comments separate tokens. The file is read through a bounded
+//! [`Window`]; tokens are offset ranges into it, so lexing allocates nothing.
 
 use std::borrow::Cow;
+#[cfg(test)]
 use std::sync::Arc;
 
 use nom::branch::alt;
@@ -17,7 +18,12 @@ use nom::multi::many0_count;
 use nom::number::complete::recognize_float;
 use nom::{IResult, Parser};
 
-use crate::diag::{Loc, SourceFile};
+use crate::diag::Loc;
+#[cfg(test)]
+use crate::diag::SourceFile;
+#[cfg(test)]
+use crate::source::WINDOW;
+use crate::source::{Window, MAX_TOKEN};
 
 /// What a token is; its text is `Token::start..Token::end`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,16 +67,6 @@ fn trivia(i: &str) -> &str {
     }
     let r: PResult<'_, usize> = many0_count(alt((multispace1, comment))).parse(i);
     r.map_or(i, |(rest, _)| rest)
-}
-
-/// A bare word runs up to whitespace, a quote, a bracket or a comment.
-fn word(i: &str) -> PResult<'_, &str> {
-    take_till1(|c| matches!(c, ' ' | '\n' | '\t' | '\r' | '"' | '[' | ']' | '#')).parse(i)
-}
-
-/// The plain run of a string up to a quote, backslash or newline.
-fn string_run(i: &str) -> PResult<'_, &str> {
-    take_till(|c| c == '"' || c == '\\' || c == '\n').parse(i)
 }
 
 /// Exact powers of ten in `f64` (5^22 < 2^53).
@@ -244,35 +240,106 @@ pub(crate) fn unescape(body: &str) -> String {
     out
 }
 
-/// Tokenizes one file and turns byte offsets into [`Loc`]s.
-pub(crate) struct Lexer {
-    pub src: Arc<SourceFile>,
-    pos: usize,
-    // Line counting moves forward incrementally, so each byte is scanned once.
+/// Bytes that end a bare word.
+fn ends_word(c: u8) -> bool {
+    matches!(c, b' ' | b'\n' | b'\t' | b'\r' | b'"' | b'[' | b']' | b'#')
+}
+
+/// Whitespace between tokens.
+fn is_space(c: u8) -> bool {
+    matches!(c, b' ' | b'\n' | b'\t' | b'\r')
+}
+
+/// Line and column at one offset of a file, counted forward from an earlier offset.
+#[derive(Clone, Copy, Debug)]
+struct Cursor {
+    /// The (decoded) offset counted up to.
+    at: usize,
     line: u32,
-    /// Column (in characters) of offset `counted`.
+    /// Column (in characters) of `at`.
     col: usize,
-    counted: usize,
+    /// File offset of the start of `line`.
+    line_start: usize,
+}
+
+impl Cursor {
+    const START: Cursor = Cursor {
+        at: 0,
+        line: 1,
+        col: 1,
+        line_start: 0,
+    };
+
+    /// Moves forward to offset `to`, a character boundary in the window, counting the lines
+    /// and characters on the way (each byte once, so many locations on one long line stay
+    /// linear).
+    fn advance(&mut self, win: &Window, to: usize) {
+        let seg = &win.text[self.at - win.base..to - win.base];
+        match seg.rfind('\n') {
+            Some(last) => {
+                let n = seg.bytes().filter(|&b| b == b'\n').count();
+                self.line = self
+                    .line
+                    .saturating_add(u32::try_from(n).unwrap_or(u32::MAX));
+                self.col = seg[last + 1..].chars().count() + 1;
+                self.line_start = win.raw_offset(self.at + last + 1);
+            }
+            None => self.col += seg.chars().count(),
+        }
+        self.at = to;
+    }
+}
+
+/// Tokenizes one file, read through a [`Window`], and turns offsets into [`Loc`]s.
+///
+/// Offsets in [`Token`]s are absolute positions in the file's text. A token's text stays in
+/// the window until the next call of [`Lexer::next_token`] or [`Lexer::scan_numbers`].
+pub(crate) struct Lexer {
+    win: Window,
+    pos: usize,
+    /// Line and column counted so far, for [`Lexer::loc`].
+    counted: Cursor,
+    /// Line and column at the start of the window, to count again from.
+    at_base: Cursor,
+    /// A token given back by [`Lexer::unread`].
+    pending: Option<Token>,
 }
 
 impl Lexer {
+    /// Reads the in-memory text of `src`.
+    #[cfg(test)]
     pub fn new(src: Arc<SourceFile>) -> Self {
+        Lexer::reading(Window::memory(src, WINDOW))
+    }
+
+    /// Reads text through `win`.
+    pub fn reading(win: Window) -> Self {
         Lexer {
-            src,
+            win,
             pos: 0,
-            line: 1,
-            col: 1,
-            counted: 0,
+            counted: Cursor::START,
+            at_base: Cursor::START,
+            pending: None,
         }
     }
 
-    /// Current position, for [`Lexer::restore`].
-    pub fn save(&self) -> usize {
-        self.pos
+    /// Makes `t` (the last token read) the next token again.
+    pub fn unread(&mut self, t: Token) {
+        self.pending = Some(t);
     }
 
-    pub fn restore(&mut self, pos: usize) {
-        self.pos = pos;
+    /// Reads more text, dropping the text before `keep`; false at end of input. Lines are
+    /// counted up to `keep` first, so that later locations can still be found.
+    fn refill(&mut self, keep: usize) -> bool {
+        if keep > self.win.base && !self.win.eof {
+            if self.counted.at <= keep {
+                self.counted.advance(&self.win, keep);
+                self.at_base = self.counted;
+            } else {
+                self.at_base.advance(&self.win, keep);
+            }
+        }
+        self.win.refill(keep)
     }
 
     /// Fast path for the inside of a bracketed numeric list: parses plain numbers separated by
@@ -281,60 +348,134 @@ impl Lexer {
     /// handle (a comment, a string, a malformed number, end of file), which the general token
     /// loop then reads.
     pub fn scan_numbers(&mut self, floats: &mut Vec<f32>, mut ints: Option<&mut Vec<i32>>) -> bool {
-        let text = self.src.text.as_str();
-        let bytes = text.as_bytes();
-        let mut i = self.pos;
+        if self.pending.is_some() {
+            return false;
+        }
+        /// Where the scan of the window stopped.
+        enum Stop {
+            /// Just past the closing `]`.
+            Closed(usize),
+            /// Before something else.
+            Other(usize),
+            /// At the end of the window, at whitespace or at the start of a cut word.
+            More(usize),
+        }
         loop {
-            while i < bytes.len() && matches!(bytes[i], b' ' | b'\n' | b'\t' | b'\r') {
-                i += 1;
-            }
-            if i >= bytes.len() {
-                break;
-            }
-            if bytes[i] == b']' {
-                self.pos = i + 1;
-                return true;
-            }
-            let start = i;
-            while i < bytes.len()
-                && !matches!(
-                    bytes[i],
-                    b' ' | b'\n' | b'\t' | b'\r' | b'"' | b'[' | b']' | b'#'
-                )
-            {
-                i += 1;
-            }
-            let w = &text[start..i];
-            let ok = match ints.as_deref_mut() {
-                Some(v) => parse_i32(w).map(|x| v.push(x)).is_some(),
-                None => parse_f32(w).map(|x| floats.push(x)).is_some(),
+            let text = self.win.text.as_str();
+            let bytes = text.as_bytes();
+            let mut i = self.pos - self.win.base;
+            let stop = loop {
+                while i < bytes.len() && is_space(bytes[i]) {
+                    i += 1;
+                }
+                if i >= bytes.len() {
+                    break Stop::More(i);
+                }
+                if bytes[i] == b']' {
+                    break Stop::Closed(i + 1);
+                }
+                let start = i;
+                while i < bytes.len() && !ends_word(bytes[i]) {
+                    i += 1;
+                }
+                if i - start > MAX_TOKEN {
+                    // Left for the token loop to report
+                    break Stop::Other(start);
+                }
+                if i == bytes.len() && !self.win.eof {
+                    // A word cut by the end of the window
+                    break Stop::More(start);
+                }
+                let w = &text[start..i];
+                let ok = match ints.as_deref_mut() {
+                    Some(v) => parse_i32(w).map(|x| v.push(x)).is_some(),
+                    None => parse_f32(w).map(|x| floats.push(x)).is_some(),
+                };
+                if !ok {
+                    break Stop::Other(start);
+                }
             };
-            if !ok {
-                i = start;
-                break;
+            match stop {
+                Stop::Closed(i) => {
+                    self.pos = self.win.base + i;
+                    return true;
+                }
+                Stop::Other(i) => {
+                    self.pos = self.win.base + i;
+                    return false;
+                }
+                Stop::More(i) => {
+                    self.pos = self.win.base + i;
+                    if !self.refill(self.pos) {
+                        return false;
+                    }
+                }
             }
         }
-        self.pos = i;
-        false
     }
 
-    /// Offset just past the last byte.
+    /// Offset just past the last byte (at end of input).
     pub fn eof_offset(&self) -> usize {
-        self.src.text.len()
+        self.win.end()
+    }
+
+    /// A read error, reported at the current position.
+    fn read_error(&mut self) -> Option<LexError> {
+        let e = self.win.error.take()?;
+        let msg = format!("cannot read \"{}\": {e}", self.win.src.path.display());
+        Some((self.pos, msg))
     }
 
     /// The next token, `None` at end of file.
     pub fn next_token(&mut self) -> Result<Option<Token>, LexError> {
-        let text = self.src.text.as_str();
-        let rest = trivia(&text[self.pos..]);
-        let at = text.len() - rest.len();
-        let Some(first) = rest.chars().next() else {
-            self.pos = at;
-            return Ok(None);
-        };
+        if let Some(t) = self.pending.take() {
+            return Ok(Some(t));
+        }
+        let tok = self.skip_trivia().map(|at| self.token(at)).transpose();
+        match self.read_error() {
+            Some(e) => Err(e),
+            None => tok,
+        }
+    }
+
+    /// Skips whitespace and comments; the offset of the next token, `None` at end of input.
+    fn skip_trivia(&mut self) -> Option<usize> {
+        let mut in_comment = false;
+        loop {
+            let bytes = self.win.text.as_bytes();
+            let mut i = self.pos - self.win.base;
+            while i < bytes.len() {
+                if in_comment {
+                    match bytes[i..].iter().position(|&c| c == b'\n' || c == b'\r') {
+                        Some(n) => i += n,
+                        None => i = bytes.len(),
+                    }
+                    in_comment = i == bytes.len();
+                } else if is_space(bytes[i]) {
+                    i += 1;
+                } else if bytes[i] == b'#' {
+                    in_comment = true;
+                    i += 1;
+                } else {
+                    break;
+                }
+            }
+            self.pos = self.win.base + i;
+            if i < bytes.len() {
+                return Some(self.pos);
+            }
+            if !self.refill(self.pos) {
+                return None;
+            }
+        }
+    }
+
+    /// The token starting at offset `at`, and moves past it.
+    fn token(&mut self, at: usize) -> Result<Token, LexError> {
+        let first = self.win.text.as_bytes()[at - self.win.base];
         let tok = match first {
-            '[' | ']' => Token {
-                kind: if first == '[' {
+            b'[' | b']' => Token {
+                kind: if first == b'[' {
                     TokKind::LBracket
                 } else {
                     TokKind::RBracket
@@ -343,57 +484,117 @@ impl Lexer {
                 start: at,
                 end: at + 1,
             },
-            '"' => self.string(at)?,
-            _ => {
-                // `word` cannot fail here: `first` is not a separator.
-                let len = word(rest).map_or(first.len_utf8(), |(_, w)| w.len());
-                // Refuse binary data rather than echo it as a directive name.
-                if let Some((i, c)) = rest[..len]
-                    .char_indices()
-                    .find(|&(_, c)| c.is_control() || c == '\u{FFFD}')
-                {
-                    let what = if c == '\u{FFFD}' {
-                        "invalid UTF-8".to_string()
-                    } else {
-                        format!("control character U+{:04X}", c as u32)
-                    };
-                    return Err((at + i, format!("{what} outside a string or comment; this does not look like a pbrt scene file")));
-                }
-                Token {
-                    kind: TokKind::Word,
-                    at,
-                    start: at,
-                    end: at + len,
-                }
-            }
+            b'"' => self.string(at)?,
+            _ => self.word(at)?,
         };
         self.pos = match tok.kind {
             TokKind::Str { .. } => tok.end + 1,
             _ => tok.end,
         };
-        Ok(Some(tok))
+        Ok(tok)
+    }
+
+    /// Reads more text for the token starting at `at` whose scan reached the end of the
+    /// window; false at end of input.
+    fn grow(&mut self, at: usize, what: &str) -> Result<bool, LexError> {
+        Self::check_length(at, self.win.end(), what)?;
+        Ok(self.refill(at))
+    }
+
+    /// A token from `at` to `end` longer than [`MAX_TOKEN`] is an error (rather than a
+    /// window growing without bound).
+    fn check_length(at: usize, end: usize, what: &str) -> Result<(), LexError> {
+        if end - at <= MAX_TOKEN {
+            return Ok(());
+        }
+        let msg = format!(
+            "{what} longer than {} MiB; this does not look like a pbrt scene file",
+            MAX_TOKEN >> 20
+        );
+        Err((at, msg))
+    }
+
+    /// Scans a bare word starting at `at`.
+    fn word(&mut self, at: usize) -> Result<Token, LexError> {
+        let mut end = at;
+        loop {
+            let bytes = self.win.text.as_bytes();
+            let mut i = end - self.win.base;
+            while i < bytes.len() && !ends_word(bytes[i]) {
+                i += 1;
+            }
+            // Refuse binary data rather than echo it as a directive name (or read it up to
+            // the token limit).
+            if let Some(e) = self.bad_char(end, self.win.base + i) {
+                return Err(e);
+            }
+            end = self.win.base + i;
+            if i < bytes.len() || !self.grow(at, "word")? {
+                break;
+            }
+        }
+        Self::check_length(at, end, "word")?;
+        Ok(Token {
+            kind: TokKind::Word,
+            at,
+            start: at,
+            end,
+        })
+    }
+
+    /// The error for the first control character or invalid UTF-8 in `at..end`, if any.
+    fn bad_char(&self, at: usize, end: usize) -> Option<LexError> {
+        let w = &self.win.text[at - self.win.base..end - self.win.base];
+        let (i, c) = w
+            .char_indices()
+            .find(|&(_, c)| c.is_control() || c == '\u{FFFD}')?;
+        let what = if c == '\u{FFFD}' {
+            "invalid UTF-8".to_string()
+        } else {
+            format!("control character U+{:04X}", c as u32)
+        };
+        Some((
+            at + i,
+            format!(
+                "{what} outside a string or comment; this does not look like a pbrt scene file"
+            ),
+        ))
     }
 
     /// Scans a quoted string whose opening quote is at `at`.
-    fn string(&self, at: usize) -> Result<Token, LexError> {
-        let text = self.src.text.as_str();
+    fn string(&mut self, at: usize) -> Result<Token, LexError> {
         let start = at + 1;
         let mut pos = start;
         let mut escaped = false;
+        let unterminated = || (at, "unterminated string".to_string());
         loop {
-            let run = string_run(&text[pos..]).map_or(0, |(_, r)| r.len());
-            pos += run;
-            let mut rest = text[pos..].chars();
-            match rest.next() {
-                Some('"') => {
+            let text = self.win.text.as_str();
+            let bytes = text.as_bytes();
+            let mut i = pos - self.win.base;
+            while i < bytes.len() && !matches!(bytes[i], b'"' | b'\\' | b'\n') {
+                i += 1;
+            }
+            pos = self.win.base + i;
+            // An escape needs the character after the backslash too.
+            let need = if bytes.get(i) == Some(&b'\\') { 2 } else { 1 };
+            if i + need > bytes.len() {
+                // The string (or a backslash) runs to the end of the file
+                if !self.grow(at, "string")? {
+                    return Err(unterminated());
+                }
+                continue;
+            }
+            match bytes[i] {
+                b'"' => {
+                    Self::check_length(at, pos, "string")?;
                     return Ok(Token {
                         kind: TokKind::Str { escaped },
                         at,
                         start,
                         end: pos,
-                    })
+                    });
                 }
-                Some('\\') => match rest.next() {
+                b'\\' => match text[i + 1..].chars().next() {
                     Some(c @ ('b' | 'f' | 'n' | 'r' | 't' | '\\' | '\'' | '"')) => {
                         escaped = true;
                         pos += 1 + c.len_utf8();
@@ -401,16 +602,21 @@ impl Lexer {
                     Some(c) if c != '\n' => {
                         return Err((pos, format!("unknown escape sequence \"\\{c}\" in string")))
                     }
-                    _ => return Err((at, "unterminated string".to_string())),
+                    _ => return Err(unterminated()),
                 },
-                _ => return Err((at, "unterminated string".to_string())),
+                _ => return Err(unterminated()),
             }
         }
     }
 
     /// The raw text of a token (a string's body still has its escapes).
     pub fn text(&self, t: &Token) -> &str {
-        &self.src.text[t.start..t.end]
+        let base = self.win.base;
+        t.start
+            .checked_sub(base)
+            .zip(t.end.checked_sub(base))
+            .and_then(|(s, e)| self.win.text.get(s..e))
+            .unwrap_or("")
     }
 
     /// A string token's value with escapes decoded.
@@ -422,37 +628,25 @@ impl Lexer {
         }
     }
 
-    /// The location of byte offset `off` in this file.
+    /// The location of offset `off` in this file.
+    ///
+    /// The parser asks for locations in order, while their text is in the window; an
+    /// earlier offset is counted again from the start of the window, and one before the
+    /// window gets the window's first location.
     pub fn loc(&mut self, off: usize) -> Loc {
-        let text = self.src.text.as_str();
-        let mut off = off.min(text.len());
-        while !text.is_char_boundary(off) {
+        // An offset not read yet: read up to it, keeping the window.
+        while off > self.win.end() && self.win.refill(self.win.base) {}
+        let mut off = off.clamp(self.win.base, self.win.end());
+        while !self.win.text.is_char_boundary(off - self.win.base) {
             off -= 1;
         }
-        if off < self.counted {
-            self.line = 1;
-            self.col = 1;
-            self.counted = 0;
+        if off < self.counted.at {
+            self.counted = self.at_base;
         }
-        // Advance line and column over the new bytes only, so that many
-        // locations on one long line stay linear.
-        let seg = &text[self.counted..off];
-        match seg.rfind('\n') {
-            Some(last) => {
-                let n = seg.bytes().filter(|&b| b == b'\n').count();
-                self.line = self
-                    .line
-                    .saturating_add(u32::try_from(n).unwrap_or(u32::MAX));
-                self.col = seg[last + 1..].chars().count() + 1;
-            }
-            None => self.col += seg.chars().count(),
-        }
-        self.counted = off;
-        Loc {
-            file: self.src.clone(),
-            line: self.line,
-            col: u32::try_from(self.col).unwrap_or(u32::MAX),
-        }
+        self.counted.advance(&self.win, off);
+        let c = self.counted;
+        let col = u32::try_from(c.col).unwrap_or(u32::MAX);
+        Loc::new(self.win.src.clone(), c.line, col, c.line_start)
     }
 }
 
@@ -616,7 +810,7 @@ mod tests {
         ));
         let mut lx = Lexer::new(src);
         let l = lx.loc(8);
-        assert_eq!((l.line, l.col, l.line_text()), (2, 5, "\tcé d"));
+        assert_eq!((l.line, l.col, &*l.line_text()), (2, 5, "\tcé d"));
         let l = lx.loc(1);
         assert_eq!((l.line, l.col), (1, 2));
     }

@@ -20,6 +20,7 @@ mod diag;
 mod lexer;
 mod params;
 mod parser;
+mod source;
 mod target;
 
 use std::path::{Path, PathBuf};
@@ -30,24 +31,19 @@ pub use diag::{Diagnostic, Loc, Severity, SourceFile};
 pub use params::{Param, ParamSet, ParamType, ParamValue, SpectrumFile, SpectrumValue};
 pub use target::{ActiveTransform, ParserTarget};
 
+use lexer::Lexer;
+use source::Window;
+
 /// Parses the scene file at `path`, calling `target` for each directive.
+///
+/// The file (and each included file) is read through a window of about a megabyte, so its
+/// text is never held whole; a diagnostic re-reads the line it shows.
 ///
 /// # Errors
 /// The first syntax error, unknown directive, or unreadable/cyclic
 /// `Include`, with its location.
 pub fn parse_file(path: &Path, target: &mut dyn ParserTarget) -> Result<(), Diagnostic> {
-    let bytes = parser::read_regular_file(path).map_err(|e| {
-        Diagnostic::error(
-            &Loc::unknown(),
-            format!("cannot read scene file \"{}\": {e}", path.display()),
-        )
-    })?;
-    let text = String::from_utf8(bytes)
-        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
-    let dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
-    let src = Arc::new(SourceFile::new(path.to_path_buf(), dir, text));
-    let canonical = std::fs::canonicalize(path).ok();
-    parser::Parser::new(src, canonical, target).run()
+    parse_file_with_window(path, source::WINDOW, target)
 }
 
 /// Parses scene text; `name` is used in locations, and `Include`s resolve
@@ -56,10 +52,49 @@ pub fn parse_file(path: &Path, target: &mut dyn ParserTarget) -> Result<(), Diag
 /// # Errors
 /// As [`parse_file`].
 pub fn parse_str(text: &str, name: &str, target: &mut dyn ParserTarget) -> Result<(), Diagnostic> {
+    parse_str_with_window(text, name, source::WINDOW, target)
+}
+
+/// [`parse_file`] reading `window` bytes at a time (tests use tiny windows to put a window
+/// boundary inside every kind of token).
+///
+/// # Errors
+/// As [`parse_file`].
+#[doc(hidden)]
+pub fn parse_file_with_window(
+    path: &Path,
+    window: usize,
+    target: &mut dyn ParserTarget,
+) -> Result<(), Diagnostic> {
+    let file = source::open_regular_file(path).map_err(|e| {
+        Diagnostic::error(
+            &Loc::unknown(),
+            format!("cannot read scene file \"{}\": {e}", path.display()),
+        )
+    })?;
+    let dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
+    let src = Arc::new(SourceFile::on_disk(path.to_path_buf(), dir));
+    let canonical = std::fs::canonicalize(path).ok();
+    let lx = Lexer::reading(Window::file(src, file, window));
+    parser::Parser::new(lx, canonical, window, target).run()
+}
+
+/// [`parse_str`] reading `window` bytes at a time, as [`parse_file_with_window`].
+///
+/// # Errors
+/// As [`parse_file`].
+#[doc(hidden)]
+pub fn parse_str_with_window(
+    text: &str,
+    name: &str,
+    window: usize,
+    target: &mut dyn ParserTarget,
+) -> Result<(), Diagnostic> {
     let src = Arc::new(SourceFile::new(
         PathBuf::from(name),
         PathBuf::new(),
         text.to_string(),
     ));
-    parser::Parser::new(src, None, target).run()
+    let lx = Lexer::reading(Window::memory(src, window));
+    parser::Parser::new(lx, None, window, target).run()
 }

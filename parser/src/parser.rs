@@ -12,6 +12,7 @@ use std::sync::Arc;
 use crate::diag::{Diagnostic, Loc, SourceFile};
 use crate::lexer::{self, LexError, Lexer, TokKind, Token};
 use crate::params::{Param, ParamSet, ParamType, ParamValue, SpectrumFile};
+use crate::source::{self, Window};
 use crate::target::{ActiveTransform, ParserTarget};
 
 /// Deepest allowed `Include` nesting.
@@ -43,6 +44,8 @@ enum Values {
 
 pub(crate) struct Parser<'t> {
     target: &'t mut dyn ParserTarget,
+    /// Window size for reading included files.
+    window: usize,
     stack: Vec<Frame>,
     in_world: bool,
     /// Open AttributeBegin (or ObjectBegin) locations.
@@ -56,15 +59,18 @@ pub(crate) struct Parser<'t> {
 type PResult<T> = Result<T, Diagnostic>;
 
 impl<'t> Parser<'t> {
+    /// A parser reading `lx` (the top file) with `window`-byte windows for included files.
     pub fn new(
-        src: Arc<SourceFile>,
+        lx: Lexer,
         canonical: Option<PathBuf>,
+        window: usize,
         target: &'t mut dyn ParserTarget,
     ) -> Self {
         Parser {
             target,
+            window,
             stack: vec![Frame {
-                lx: Lexer::new(src),
+                lx,
                 included_from: None,
                 canonical,
             }],
@@ -359,7 +365,6 @@ impl<'t> Parser<'t> {
             "MediumInterface" => {
                 let inside = self.string("a quoted medium name")?;
                 // The second name is optional.
-                let save = self.lx().save();
                 let outside = match self.next()? {
                     Some(
                         t @ Token {
@@ -367,10 +372,11 @@ impl<'t> Parser<'t> {
                             ..
                         },
                     ) => self.lx().string_value(&t).into_owned(),
-                    _ => {
-                        self.lx().restore(save);
+                    Some(t) => {
+                        self.lx().unread(t);
                         inside.clone()
                     }
+                    None => inside.clone(),
                 };
                 self.target.medium_interface(&inside, &outside, loc);
             }
@@ -501,9 +507,8 @@ impl<'t> Parser<'t> {
             let msg = format!("Include nested more than {MAX_INCLUDE_DEPTH} levels deep");
             return Err(self.diag(at, true, msg));
         }
-        let text = match read_regular_file(&path) {
-            Ok(bytes) => String::from_utf8(bytes)
-                .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()),
+        let file = match source::open_regular_file(&path) {
+            Ok(file) => file,
             Err(e) => {
                 let msg = format!("cannot open included file \"{}\": {e}", path.display());
                 return Err(self.diag(at, true, msg));
@@ -519,7 +524,11 @@ impl<'t> Parser<'t> {
         }
         let dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
         self.stack.push(Frame {
-            lx: Lexer::new(Arc::new(SourceFile::new(path, dir, text))),
+            lx: Lexer::reading(Window::file(
+                Arc::new(SourceFile::on_disk(path, dir)),
+                file,
+                self.window,
+            )),
             included_from: Some(at.clone()),
             canonical,
         });
@@ -530,7 +539,6 @@ impl<'t> Parser<'t> {
     fn params(&mut self) -> PResult<ParamSet> {
         let mut ps = ParamSet::new();
         loop {
-            let save = self.lx().save();
             let decl = match self.next()? {
                 Some(
                     t @ Token {
@@ -538,10 +546,11 @@ impl<'t> Parser<'t> {
                         ..
                     },
                 ) => t,
-                _ => {
-                    self.lx().restore(save);
+                Some(t) => {
+                    self.lx().unread(t);
                     return Ok(ps);
                 }
+                None => return Ok(ps),
             };
             let decl_text = self.lx().string_value(&decl).into_owned();
             let loc = self.lx().loc(decl.at);
@@ -580,50 +589,55 @@ impl<'t> Parser<'t> {
         let first = self.expect(&what)?;
         let mut vals = Values::Empty;
         match first.kind {
-            TokKind::LBracket => loop {
-                // Plain numeric lists (the bulk of big meshes) take the token-free fast path
-                if matches!(vals, Values::Empty | Values::Ints(_) | Values::Floats(_))
-                    && ty.is_some_and(|t| {
-                        !matches!(
-                            t,
-                            ParamType::String
-                                | ParamType::Texture
-                                | ParamType::Bool
-                                | ParamType::Spectrum
-                        )
-                    })
-                {
-                    let is_int = ty == Some(ParamType::Integer);
-                    let (mut floats, mut ints) = match std::mem::replace(&mut vals, Values::Empty) {
-                        Values::Floats(v) => (v, None),
-                        Values::Ints(v) => (Vec::new(), Some(v)),
-                        _ => (Vec::new(), is_int.then(Vec::new)),
+            TokKind::LBracket => {
+                // Located now: the window will have moved on if the list is never closed.
+                let open = self.lx().loc(first.at);
+                loop {
+                    // Plain numeric lists (the bulk of big meshes) take the token-free fast path
+                    if matches!(vals, Values::Empty | Values::Ints(_) | Values::Floats(_))
+                        && ty.is_some_and(|t| {
+                            !matches!(
+                                t,
+                                ParamType::String
+                                    | ParamType::Texture
+                                    | ParamType::Bool
+                                    | ParamType::Spectrum
+                            )
+                        })
+                    {
+                        let is_int = ty == Some(ParamType::Integer);
+                        let (mut floats, mut ints) =
+                            match std::mem::replace(&mut vals, Values::Empty) {
+                                Values::Floats(v) => (v, None),
+                                Values::Ints(v) => (Vec::new(), Some(v)),
+                                _ => (Vec::new(), is_int.then(Vec::new)),
+                            };
+                        let closed = self.lx().scan_numbers(&mut floats, ints.as_mut());
+                        vals = match ints {
+                            Some(v) if !v.is_empty() => Values::Ints(v),
+                            _ if !floats.is_empty() => Values::Floats(floats),
+                            _ => Values::Empty,
+                        };
+                        if closed {
+                            break;
+                        }
+                    }
+                    let Some(t) = self.next()? else {
+                        return Err(self.diag(&open, true, "unclosed '[': missing ']'"));
                     };
-                    let closed = self.lx().scan_numbers(&mut floats, ints.as_mut());
-                    vals = match ints {
-                        Some(v) if !v.is_empty() => Values::Ints(v),
-                        _ if !floats.is_empty() => Values::Floats(floats),
-                        _ => Values::Empty,
-                    };
-                    if closed {
-                        break;
+                    match t.kind {
+                        TokKind::RBracket => break,
+                        TokKind::LBracket => {
+                            return Err(self.diag_at(
+                                t.at,
+                                true,
+                                "unexpected '[' inside a parameter list",
+                            ));
+                        }
+                        _ => self.value(ty, &t, &mut vals)?,
                     }
                 }
-                let Some(t) = self.next()? else {
-                    return Err(self.diag_at(first.at, true, "unclosed '[': missing ']'"));
-                };
-                match t.kind {
-                    TokKind::RBracket => break,
-                    TokKind::LBracket => {
-                        return Err(self.diag_at(
-                            t.at,
-                            true,
-                            "unexpected '[' inside a parameter list",
-                        ));
-                    }
-                    _ => self.value(ty, &t, &mut vals)?,
-                }
-            },
+            }
             TokKind::RBracket => {
                 return Err(self.diag_at(
                     first.at,
