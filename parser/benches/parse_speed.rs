@@ -1,10 +1,10 @@
 //! Parsing throughput on a generated file of large float/int arrays
 //! (a 100k-triangle inline `trianglemesh` repeated). Run with
-//! `cargo bench -p pbrt-parser`; prints MB/s.
+//! `cargo bench -p pbrt-parser`; prints MB/s from memory and from a file.
 
 use std::time::Instant;
 
-use pbrt_parser::{parse_str, Loc, ParamSet, ParserTarget};
+use pbrt_parser::{parse_file, parse_str, Loc, ParamSet, ParserTarget};
 
 /// Counts the numbers it receives and ignores everything else.
 #[derive(Default)]
@@ -56,13 +56,29 @@ fn mesh(tris: usize) -> String {
 fn main() {
     let text = mesh(100_000).repeat(4);
     let mb = text.len() as f64 / 1e6;
-    let mut best = f64::INFINITY;
+    let path = std::env::temp_dir().join(format!("pbrt-parse-speed-{}.pbrt", std::process::id()));
+    std::fs::write(&path, &text).expect("write the bench file");
+    // From memory (`parse_str`) and from the file, read through the parser's window.
+    let mut best = [f64::INFINITY; 2];
     for _ in 0..5 {
-        let mut t = Count::default();
-        let start = Instant::now();
-        parse_str(&text, "bench.pbrt", &mut t).expect("generated file parses");
-        best = best.min(start.elapsed().as_secs_f64());
-        assert_eq!(t.0, 4 * 100_000 * 3 * 4);
+        for (i, best) in best.iter_mut().enumerate() {
+            let mut t = Count::default();
+            let start = Instant::now();
+            let res = if i == 0 {
+                parse_str(&text, "bench.pbrt", &mut t)
+            } else {
+                parse_file(&path, &mut t)
+            };
+            res.expect("generated file parses");
+            *best = best.min(start.elapsed().as_secs_f64());
+            assert_eq!(t.0, 4 * 100_000 * 3 * 4);
+        }
     }
-    println!("parsed {mb:.1} MB in {:.3} s: {:.0} MB/s", best, mb / best);
+    let _ = std::fs::remove_file(&path);
+    for (what, best) in ["text", "file"].iter().zip(best) {
+        println!(
+            "parsed {mb:.1} MB of {what} in {best:.3} s: {:.0} MB/s",
+            mb / best
+        );
+    }
 }
