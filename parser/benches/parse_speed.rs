@@ -53,32 +53,48 @@ fn mesh(tris: usize) -> String {
     s
 }
 
+/// Time this thread has run on a CPU, in seconds (Linux `/proc/thread-self/schedstat`): on a
+/// machine shared with other work, wall time also counts the time spent waiting for a core.
+fn cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns as f64 * 1e-9)
+}
+
 fn main() {
     let text = mesh(100_000).repeat(4);
     let mb = text.len() as f64 / 1e6;
     let path = std::env::temp_dir().join(format!("pbrt-parse-speed-{}.pbrt", std::process::id()));
     std::fs::write(&path, &text).expect("write the bench file");
-    // From memory (`parse_str`) and from the file, read through the parser's window.
-    let mut best = [f64::INFINITY; 2];
+    // From memory (`parse_str`) and from the file, read through the parser's window; the best
+    // wall time and the best time on a CPU of five runs each.
+    let mut best = [[f64::INFINITY; 2]; 2];
     for _ in 0..5 {
         for (i, best) in best.iter_mut().enumerate() {
             let mut t = Count::default();
-            let start = Instant::now();
+            let (start, cpu) = (Instant::now(), cpu_seconds());
             let res = if i == 0 {
                 parse_str(&text, "bench.pbrt", &mut t)
             } else {
                 parse_file(&path, &mut t)
             };
             res.expect("generated file parses");
-            *best = best.min(start.elapsed().as_secs_f64());
+            best[0] = best[0].min(start.elapsed().as_secs_f64());
+            if let (Some(a), Some(b)) = (cpu, cpu_seconds()) {
+                best[1] = best[1].min(b - a);
+            }
             assert_eq!(t.0, 4 * 100_000 * 3 * 4);
         }
     }
     let _ = std::fs::remove_file(&path);
-    for (what, best) in ["text", "file"].iter().zip(best) {
-        println!(
-            "parsed {mb:.1} MB of {what} in {best:.3} s: {:.0} MB/s",
-            mb / best
+    for (what, [wall, cpu]) in ["text", "file"].iter().zip(best) {
+        print!(
+            "parsed {mb:.1} MB of {what} in {wall:.3} s: {:.0} MB/s",
+            mb / wall
         );
+        if cpu.is_finite() {
+            print!(" ({:.0} MB/s of CPU time)", mb / cpu);
+        }
+        println!();
     }
 }
