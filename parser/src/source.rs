@@ -22,13 +22,14 @@ pub(crate) const MAX_TOKEN: usize = 16 << 20;
 const BLOCK: usize = 64 << 10;
 
 /// Appends `bytes` to `out`, decoded as `String::from_utf8_lossy` does; calls
-/// `replaced(end, len)` after pushing a U+FFFD (ending at `out` length `end`) for `len` bytes.
+/// `replaced(end, len, newline)` after pushing a U+FFFD (ending at `out` length `end`) for `len`
+/// bytes, `newline` telling whether a `\n` was pushed since the previous U+FFFD (or the call).
 /// Unless `last`, an incomplete sequence at the very end is left undecoded: returns its length.
 pub(crate) fn decode_lossy(
     bytes: &[u8],
     last: bool,
     out: &mut String,
-    mut replaced: impl FnMut(usize, usize),
+    mut replaced: impl FnMut(usize, usize, bool),
 ) -> usize {
     let mut chunks = bytes.utf8_chunks().peekable();
     while let Some(chunk) = chunks.next() {
@@ -42,7 +43,7 @@ pub(crate) fn decode_lossy(
             return bad.len();
         }
         out.push(char::REPLACEMENT_CHARACTER);
-        replaced(out.len(), bad.len());
+        replaced(out.len(), bad.len(), chunk.valid().contains('\n'));
     }
     0
 }
@@ -76,8 +77,12 @@ pub(crate) struct Window {
     /// File offset minus decoded offset, at `base`.
     base_shift: isize,
     /// `(offset, shift)`: from decoded `offset` on, file offset minus decoded offset is
-    /// `shift`. One entry per U+FFFD replacement after `base`.
+    /// `shift`, for the U+FFFD replacements after `base`. Only line starts (offsets just past a
+    /// `\n`) are ever converted, so replacements with no `\n` between them share the entry of
+    /// the last one: a string of a million invalid bytes needs one entry, not a million.
     shifts: Vec<(usize, isize)>,
+    /// True if a `\n` was decoded after the offset of the last entry of `shifts`.
+    newline_since_shift: bool,
     /// A read error, reported by the lexer.
     pub error: Option<io::Error>,
 }
@@ -105,6 +110,7 @@ impl Window {
             carry: 0,
             base_shift: 0,
             shifts: Vec::new(),
+            newline_since_shift: true,
             error: None,
         }
     }
@@ -183,15 +189,24 @@ impl Window {
                 self.eof = n == 0;
                 let (base, shifts) = (self.base, &mut self.shifts);
                 let mut shift = shifts.last().map_or(self.base_shift, |s| s.1);
+                let mut newline = self.newline_since_shift;
+                let mut tail = self.text.len();
                 let left = decode_lossy(
                     &self.block[..c + n],
                     self.eof,
                     &mut self.text,
-                    |end, len| {
+                    |end, len, nl| {
                         shift += len as isize - char::REPLACEMENT_CHARACTER.len_utf8() as isize;
-                        shifts.push((base + end, shift));
+                        match shifts.last_mut() {
+                            // No line starts between the two: the earlier entry is never used.
+                            Some(last) if !(newline || nl) => *last = (base + end, shift),
+                            _ => shifts.push((base + end, shift)),
+                        }
+                        newline = false;
+                        tail = end;
                     },
                 );
+                self.newline_since_shift = newline || self.text[tail..].contains('\n');
                 self.block.copy_within(c + n - left..c + n, 0);
                 self.carry = left;
             }
@@ -251,7 +266,7 @@ impl FileLine {
         self.done |= n == 0;
         self.chars.clear();
         self.next = 0;
-        let left = decode_lossy(bytes, self.done, &mut self.chars, |_, _| {});
+        let left = decode_lossy(bytes, self.done, &mut self.chars, |_, _, _| {});
         self.carry = bytes[bytes.len() - left..].to_vec();
     }
 }
@@ -283,6 +298,8 @@ pub(crate) fn open_regular_file(path: &Path) -> io::Result<File> {
 
 #[cfg(test)]
 mod tests {
+    use std::path::PathBuf;
+
     use super::*;
 
     #[test]
@@ -291,9 +308,33 @@ mod tests {
         let whole = String::from_utf8_lossy(bytes);
         for cut in 0..=bytes.len() {
             let mut out = String::new();
-            let left = decode_lossy(&bytes[..cut], false, &mut out, |_, _| {});
-            decode_lossy(&bytes[cut - left..], true, &mut out, |_, _| {});
+            let left = decode_lossy(&bytes[..cut], false, &mut out, |_, _, _| {});
+            decode_lossy(&bytes[cut - left..], true, &mut out, |_, _, _| {});
             assert_eq!(out, whole, "cut at {cut}");
+        }
+    }
+
+    #[test]
+    fn invalid_bytes_between_line_starts_share_one_shift() {
+        // A string of invalid bytes once took 16 bytes of offset table per byte.
+        let mut bytes = b"Shape \"s\" \"string s\" \"".to_vec();
+        bytes.extend(std::iter::repeat_n(b'\xff', 100_000));
+        bytes.extend_from_slice(b"\"\n\xff\xfex\xff\n#\xe2\x82\n\n ok\n");
+        let path = std::env::temp_dir().join(format!("pbrt-shifts-{}.pbrt", std::process::id()));
+        std::fs::write(&path, &bytes).unwrap();
+        let src = Arc::new(SourceFile::on_disk(path.clone(), PathBuf::new()));
+        let mut win = Window::file(src, File::open(&path).unwrap(), 1 << 20);
+        while win.refill(0) {}
+        std::fs::remove_file(&path).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        assert_eq!(win.text, text);
+        // One entry per line with replacements: the string, "\xff\xfex\xff" and "#\xe2\x82"
+        assert_eq!(win.shifts.len(), 3);
+        // Every line start still maps to its byte offset in the file.
+        let raw_starts = bytes.iter().enumerate().filter(|&(_, &b)| b == b'\n');
+        let starts = text.match_indices('\n');
+        for ((raw, _), (at, _)) in raw_starts.zip(starts) {
+            assert_eq!(win.raw_offset(at + 1), raw + 1);
         }
     }
 }

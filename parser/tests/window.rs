@@ -143,6 +143,10 @@ fn invalid_utf8_through_tiny_windows() {
         b"Film \"image\" \"string s\" \"a\xe2\x82\" \"float f\" 1 x",
         b"# \xe2\x82\xac\xe2\x82\xac\xff\xff\r\nTranslate 1 \xe2\x82\xac",
         b"WorldBegin\n\xe2",
+        // Runs of replacements with and without line starts between them
+        b"WorldBegin Shape \"s\" \"string a\" \"\xff\xff\xe2\x82\xff\" \"string b\" \"x\xffy\xff\"\n\xff#\xff\xff\n\t\"float f\" [1 2\xff]",
+        b"#\xff\n#\xff\xff\n\n#a\xffb\xffc\r\n  \xff",
+        b"# \xff\xff\n\n\n# \xfe\nWorldBegin \"\xff\xff\xff\" Foo",
     ];
     for bytes in inputs {
         check_same(&d, bytes);
