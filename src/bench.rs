@@ -7,6 +7,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use plotters::prelude::*;
+
 use crate::api::{self, Options};
 use crate::imageio::{self, Image};
 use crate::imgdiff;
@@ -157,115 +159,127 @@ pub fn csv(points: &[BenchPoint]) -> String {
     s
 }
 
-/// An SVG plot of relMSE against wall time, both on log scales, one polyline per renderer.
+/// Series colours by renderer; others take the fallbacks in turn.
+const SERIES_COLOURS: [(&str, RGBColor); 2] = [
+    ("pbrt-rs", RGBColor(0xc0, 0x39, 0x2b)),
+    ("pbrt-v3", RGBColor(0x24, 0x71, 0xa3)),
+];
+const FALLBACK_COLOURS: [RGBColor; 3] = [
+    RGBColor(0x1e, 0x84, 0x49),
+    RGBColor(0x88, 0x4e, 0xa0),
+    RGBColor(0xd6, 0x89, 0x10),
+];
+
+/// An SVG plot (made with plotters) of relMSE against wall time, both on log scales, one
+/// line with points per renderer and a legend. Points whose time or relMSE is not positive
+/// and finite cannot go on a log scale and are left out; with none left the axes alone are
+/// drawn.
 #[must_use]
 pub fn svg(points: &[BenchPoint], title: &str) -> String {
-    let (w, h, m) = (640.0, 420.0, 60.0);
     let usable: Vec<&BenchPoint> = points
         .iter()
-        .filter(|p| p.wall_s > 0.0 && p.rel_mse > 0.0)
+        .filter(|p| p.wall_s.is_finite() && p.wall_s > 0.0)
+        .filter(|p| p.rel_mse.is_finite() && p.rel_mse > 0.0)
         .collect();
-    let lx = |v: f64| v.log10();
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    // Renderers in order of first appearance.
+    let mut series: Vec<&str> = Vec::new();
     for p in &usable {
-        x0 = x0.min(lx(p.wall_s));
-        x1 = x1.max(lx(p.wall_s));
-        y0 = y0.min(lx(p.rel_mse));
-        y1 = y1.max(lx(p.rel_mse));
+        if !series.contains(&p.who.as_str()) {
+            series.push(&p.who);
+        }
     }
-    if usable.is_empty() {
-        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
-    }
-    let (x0, x1) = (x0.floor(), x1.ceil().max(x0.floor() + 1.0));
-    let (y0, y1) = (y0.floor(), y1.ceil().max(y0.floor() + 1.0));
-    let px = |v: f64| m + (lx(v) - x0) / (x1 - x0) * (w - 2.0 * m);
-    let py = |v: f64| h - m - (lx(v) - y0) / (y1 - y0) * (h - 2.0 * m);
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="20" text-anchor="middle">{}</text>"#,
-        w / 2.0,
-        xml_escape(title)
-    );
-    let _ = writeln!(
-        s,
-        r#"<rect x="{m}" y="{m}" width="{}" height="{}" fill="none" stroke="black"/>"#,
-        w - 2.0 * m,
-        h - 2.0 * m
-    );
-    for e in x0 as i32..=x1 as i32 {
-        let x = m + (e as f64 - x0) / (x1 - x0) * (w - 2.0 * m);
-        let _ = writeln!(
-            s,
-            r#"<text x="{x}" y="{}" text-anchor="middle">1e{e} s</text>"#,
-            h - m + 18.0
-        );
-    }
-    for e in y0 as i32..=y1 as i32 {
-        let y = h - m - (e as f64 - y0) / (y1 - y0) * (h - 2.0 * m);
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{y}" text-anchor="end">1e{e}</text>"#,
-            m - 6.0
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">wall time (log)</text>"#,
-        w / 2.0,
-        h - 15.0
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="15" y="{}" transform="rotate(-90 15 {})" text-anchor="middle">relMSE (log)</text>"#,
-        h / 2.0,
-        h / 2.0
-    );
-    for (k, (who, colour)) in [("pbrt-rs", "#c0392b"), ("pbrt-v3", "#2471a3")]
-        .iter()
-        .enumerate()
-    {
-        let pts: Vec<String> = usable
-            .iter()
-            .filter(|p| p.who == *who)
-            .map(|p| format!("{:.1},{:.1}", px(p.wall_s), py(p.rel_mse)))
-            .collect();
-        if pts.is_empty() {
-            continue;
-        }
-        let _ = writeln!(
-            s,
-            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"/>"#,
-            pts.join(" ")
-        );
-        for p in usable.iter().filter(|p| p.who == *who) {
-            let _ = writeln!(
-                s,
-                r#"<circle cx="{:.1}" cy="{:.1}" r="3" fill="{colour}"/>"#,
-                px(p.wall_s),
-                py(p.rel_mse)
-            );
-        }
-        let ly = m + 16.0 + 16.0 * k as f64;
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{ly}" fill="{colour}">{who}</text>"#,
-            w - m - 70.0
-        );
-    }
-    s.push_str("</svg>\n");
+    // Drawing into a String cannot fail short of a plotters bug; the plot is only a
+    // by-product of the run, so whatever was drawn is returned rather than panicking.
+    let _ = draw_svg(&mut s, &usable, &series, title);
     s
 }
 
-fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+fn draw_svg(
+    out: &mut String,
+    points: &[&BenchPoint],
+    series: &[&str],
+    title: &str,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::with_string(out, (640, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let xr = log_range(points.iter().map(|p| p.wall_s));
+    let yr = log_range(points.iter().map(|p| p.rel_mse));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xr.log_scale(), yr.log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time (s)")
+        .y_desc("relMSE")
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 15))
+        .x_label_formatter(&|v| short_number(*v))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .light_line_style(RGBColor(0xee, 0xee, 0xee))
+        .draw()?;
+    let mut fallback = FALLBACK_COLOURS.iter().cycle();
+    for who in series {
+        let colour = SERIES_COLOURS
+            .iter()
+            .find(|(w, _)| w == who)
+            .map(|(_, c)| *c)
+            .unwrap_or_else(|| *fallback.next().unwrap_or(&BLACK));
+        let mut pts: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.who == *who)
+            .map(|p| (p.wall_s, p.rel_mse))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?
+            .label(*who)
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new([(0, 0), (20, 0)], colour.stroke_width(2))
+                    + Circle::new((10, 0), 3, colour.filled())
+            });
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+    }
+    if !series.is_empty() {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// A range around `values` for a log axis: whole decades from below the least to above the
+/// greatest (so one point, or equal ones, still make an axis), and 1..10 with no values.
+fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0) {
+        return 1.0..10.0;
+    }
+    // A little room so that no point sits on the frame.
+    let lo = (lo / 1.1).log10().floor();
+    let hi = (hi * 1.1).log10().ceil().max(lo + 1.0);
+    10f64.powf(lo)..10f64.powf(hi)
+}
+
+/// A tick label for seconds: plain decimals from 0.01 to 10^4, exponent form outside.
+fn short_number(v: f64) -> String {
+    if (0.01..1e4).contains(&v.abs()) {
+        let s = format!("{v:.2}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.0e}")
+    }
 }
 
 #[cfg(test)]
@@ -305,8 +319,83 @@ mod tests {
         ];
         assert_eq!(table(&pts).lines().count(), 3);
         assert_eq!(csv(&pts).lines().count(), 3);
-        let svg = svg(&pts, "t");
-        assert_eq!(svg.matches("<circle").count(), 2);
-        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
+
+    fn point(who: &str, spp: u32, wall_s: f64, rel_mse: f64) -> BenchPoint {
+        BenchPoint {
+            who: who.into(),
+            spp,
+            wall_s,
+            rays: 1000,
+            rel_mse,
+        }
+    }
+
+    fn is_svg(s: &str) -> bool {
+        s.starts_with("<svg") && s.trim_end().ends_with("</svg>")
+    }
+
+    #[test]
+    fn svg_has_a_line_and_points_per_series() {
+        let pts = vec![
+            point("pbrt-rs", 1, 0.05, 0.3),
+            point("pbrt-rs", 4, 0.2, 0.08),
+            point("pbrt-rs", 16, 0.8, 0.02),
+            point("pbrt-v3", 1, 0.1, 0.3),
+            point("pbrt-v3", 4, 0.4, 0.08),
+            point("pbrt-rs", 64, 0.0, 0.01),      // no time: left out
+            point("pbrt-v3", 16, 1.6, -1.0),      // no error: left out
+            point("pbrt-v3", 64, f64::NAN, 0.01), // left out
+        ];
+        let svg = svg(&pts, "a <scene> & more");
+        assert!(is_svg(&svg), "{svg}");
+        // The title, escaped, and the axis names.
+        assert!(svg.contains("a &lt;scene&gt; &amp; more"), "{svg}");
+        assert!(svg.contains("wall time (s)") && svg.contains("relMSE"));
+        // Each series: one polyline through its points and one in its legend entry, both in
+        // its colour; a circle per usable point plus one per legend entry.
+        for (colour, n) in [("#C0392B", 3), ("#2471A3", 2)] {
+            let lines: Vec<&str> = svg
+                .split("<polyline")
+                .skip(1)
+                .filter(|l| l[..l.find("/>").unwrap()].contains(colour))
+                .collect();
+            assert_eq!(lines.len(), 2, "{colour}: {svg}");
+            let circles = svg
+                .split("<circle")
+                .skip(1)
+                .filter(|c| c[..c.find("/>").unwrap()].contains(colour))
+                .count();
+            assert_eq!(circles, n + 1, "{colour}");
+        }
+        assert!(svg.contains(">\npbrt-rs\n</text>") && svg.contains(">\npbrt-v3\n</text>"));
+    }
+
+    #[test]
+    fn svg_survives_empty_and_single_inputs() {
+        let empty = svg(&[], "nothing");
+        assert!(is_svg(&empty) && empty.contains("nothing"));
+        assert!(!empty.contains("<circle"));
+        let one = svg(&[point("pbrt-rs", 4, 0.5, 0.1)], "one");
+        assert!(is_svg(&one));
+        assert_eq!(one.matches("<circle").count(), 2); // the point and its legend entry
+        let bad = svg(&[point("pbrt-rs", 4, -1.0, 0.0)], "bad");
+        assert!(is_svg(&bad) && !bad.contains("<circle"));
+        let same = svg(
+            &[point("pbrt-rs", 4, 0.5, 0.1), point("pbrt-rs", 8, 0.5, 0.1)],
+            "same",
+        );
+        assert!(is_svg(&same));
+    }
+
+    #[test]
+    fn log_range_pads_and_widens() {
+        assert_eq!(log_range(std::iter::empty()), 1.0..10.0);
+        let r = log_range([2.0].into_iter());
+        assert_eq!((r.start, r.end), (1.0, 10.0));
+        let r = log_range([0.03, 0.04].into_iter());
+        assert!((r.start - 0.01).abs() < 1e-12 && (r.end - 0.1).abs() < 1e-12);
+        let r = log_range([0.01, 95.0].into_iter());
+        assert!((r.start - 0.001).abs() < 1e-12 && (r.end - 1000.0).abs() < 1e-9);
     }
 }
