@@ -15,6 +15,9 @@ use crate::params::{ParamSet, ParamValue};
 use crate::target::{ActiveTransform, ParserTarget};
 
 /// Collects the normalized scene text; see the module docs.
+/// The deepest nesting `--cat` shows by indentation.
+const MAX_INDENT: usize = 16;
+
 #[derive(Default)]
 pub struct CatWriter {
     out: String,
@@ -63,7 +66,9 @@ impl CatWriter {
     }
 
     fn line(&mut self, s: &str) {
-        for _ in 0..self.indent {
+        // Indentation is capped so that deeply nested blocks cannot make the output grow
+        // with the square of the depth.
+        for _ in 0..self.indent.min(MAX_INDENT) {
             self.out.push_str("    ");
         }
         self.out.push_str(s);

@@ -25,12 +25,14 @@ fn deep_brackets_and_blocks() {
             .is_err()
     );
     assert!(run(&"]".repeat(100_000)).0.is_err());
-    let (res, _, w) = run(&format!(
+    let (res, cat, w) = run(&format!(
         "WorldBegin {}",
         "AttributeBegin\n".repeat(100_000)
     ));
     assert_eq!(res, Ok(()));
     assert_eq!(w.len(), 100_000);
+    // Indentation is capped: the normalized text grows linearly with the depth
+    assert!(cat.len() < 100 * 100_000, "{} bytes", cat.len());
     let (res, _, w) = run(&"AttributeEnd ".repeat(10_000));
     assert_eq!((res, w.len()), (Ok(()), 10_000));
 }
