@@ -385,12 +385,74 @@ impl Sampler {
         }
     }
 
+    /// Consumes the next 1D dimension exactly as [`Sampler::get_1d`] does (the same
+    /// dimension counter, the same generator draws), without computing its value: for a sample
+    /// nothing reads, so that every later sample stays what it would have been.
+    pub fn skip_1d(&mut self) {
+        match self {
+            Sampler::Random(s) => {
+                s.rng.uniform_u32();
+            }
+            Sampler::Stratified(s) => s.pixel.skip_1d(),
+            Sampler::Halton(s) => {
+                s.global.next_1d();
+            }
+            Sampler::Sobol(s) => {
+                s.global.next_1d();
+            }
+            Sampler::ZeroTwo(s) => s.pixel.skip_1d(),
+            Sampler::MaxMinDist(s) => s.pixel.skip_1d(),
+        }
+    }
+
+    /// Consumes the next 2D dimension exactly as [`Sampler::get_2d`] does, without computing
+    /// its value (see [`Sampler::skip_1d`]).
+    pub fn skip_2d(&mut self) {
+        match self {
+            Sampler::Random(s) => {
+                s.rng.uniform_u32();
+                s.rng.uniform_u32();
+            }
+            Sampler::Stratified(s) => s.pixel.skip_2d(),
+            Sampler::Halton(s) => {
+                s.global.next_2d();
+            }
+            Sampler::Sobol(s) => {
+                s.global.next_2d();
+            }
+            Sampler::ZeroTwo(s) => s.pixel.skip_2d(),
+            Sampler::MaxMinDist(s) => s.pixel.skip_2d(),
+        }
+    }
+
     /// pbrt-v3 `GetCameraSample`: film position `p_raster + get_2d()`, then time `get_1d()`,
     /// then lens `get_2d()`.
     pub fn get_camera_sample(&mut self, p_raster: IVec2) -> CameraSample {
+        self.get_camera_sample_for(p_raster, true, true)
+    }
+
+    /// [`Sampler::get_camera_sample`] that consumes the time and lens dimensions without
+    /// computing them when the camera does not read them (`time` / `lens` false): they are
+    /// then 0. The film position and every later sample are unchanged.
+    pub fn get_camera_sample_for(
+        &mut self,
+        p_raster: IVec2,
+        time: bool,
+        lens: bool,
+    ) -> CameraSample {
         let p_film = p_raster.as_vec2() + self.get_2d();
-        let time = self.get_1d();
-        let p_lens = self.get_2d();
+        let time = if time {
+            self.get_1d()
+        } else {
+            self.skip_1d();
+            0.0
+        };
+        let p_lens = if lens {
+            self.get_2d()
+        } else {
+            self.skip_2d();
+            Vec2::ZERO
+        };
         CameraSample {
             p_film,
             p_lens,
@@ -479,6 +541,23 @@ impl PixelSamples {
             v
         } else {
             self.rng.uniform_f32()
+        }
+    }
+
+    fn skip_1d(&mut self) {
+        if self.current_1d < self.n_dimensions {
+            self.current_1d += 1;
+        } else {
+            self.rng.uniform_u32();
+        }
+    }
+
+    fn skip_2d(&mut self) {
+        if self.current_2d < self.n_dimensions {
+            self.current_2d += 1;
+        } else {
+            self.rng.uniform_u32();
+            self.rng.uniform_u32();
         }
     }
 
