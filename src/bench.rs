@@ -2,6 +2,11 @@
 //! of sample counts, records wall time (parse, build and render, as pbrt-v3's manifest times
 //! are), rays per second and relMSE against a reference image, and prints a table; optionally
 //! writes CSV and an SVG plot of error against time, with pbrt-v3's points from its manifest.
+//!
+//! `pbrt-rs bench-switches SCENE...`: what each switch of [`crate::skip`] saves. Renders each
+//! scene with every switch on, with each one off in turn, and with all off, best of N runs
+//! per thread count, timing the process's user CPU time and wall time, and checks that every
+//! image equals the all-on one bit for bit.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -11,6 +16,7 @@ use crate::api::{self, Options};
 use crate::imageio::{self, Image};
 use crate::imgdiff;
 use crate::integrator::{self, Progress};
+use crate::skip::Skips;
 
 /// One measured point of a convergence curve.
 #[derive(Clone, Debug, PartialEq)]
@@ -262,6 +268,191 @@ pub fn svg(points: &[BenchPoint], title: &str) -> String {
     s
 }
 
+/// The best of several renders of one scene with one setting of the skip switches.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SwitchTiming {
+    pub scene: String,
+    pub threads: usize,
+    /// `all on`, `no NAME`, `all off` or `only NAME`.
+    pub config: String,
+    pub skips: Skips,
+    /// Least user CPU time of the process over the runs (all threads), seconds.
+    pub user_s: f64,
+    /// Least wall time over the runs, seconds.
+    pub wall_s: f64,
+    /// Whether every run's image equals the first all-on image bit for bit.
+    pub identical: bool,
+}
+
+/// The settings [`run_switches`] measures: all on, each switch off, all off, and with `alone`
+/// also each switch on by itself.
+#[must_use]
+pub fn switch_configs(alone: bool) -> Vec<(String, Skips)> {
+    let mut out = vec![("all on".to_string(), Skips::ALL)];
+    for name in Skips::NAMES {
+        out.push((
+            format!("no {name}"),
+            Skips::ALL.with(name, false).unwrap_or(Skips::ALL),
+        ));
+    }
+    out.push(("all off".to_string(), Skips::NONE));
+    if alone {
+        for name in Skips::NAMES {
+            out.push((
+                format!("only {name}"),
+                Skips::NONE.with(name, true).unwrap_or(Skips::NONE),
+            ));
+        }
+    }
+    out
+}
+
+/// User CPU time of the whole process so far (every thread, finished ones too), seconds.
+#[cfg(unix)]
+#[must_use]
+pub fn process_user_seconds() -> f64 {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
+        return f64::NAN;
+    }
+    usage.ru_utime.tv_sec as f64 + usage.ru_utime.tv_usec as f64 * 1e-6
+}
+
+/// User CPU time is not measured on this platform (NaN).
+#[cfg(not(unix))]
+#[must_use]
+pub fn process_user_seconds() -> f64 {
+    f64::NAN
+}
+
+/// Whether two images have the same pixels, bit for bit.
+#[must_use]
+pub fn same_pixels(a: &Image, b: &Image) -> bool {
+    a.width == b.width
+        && a.height == b.height
+        && a.pixels
+            .iter()
+            .zip(&b.pixels)
+            .all(|(x, y)| x.map(f32::to_bits) == y.map(f32::to_bits))
+}
+
+/// Renders `scene` (loaded once) with each of `configs`, `runs` times per thread count in
+/// `threads`, calling `report` after each setting.
+///
+/// # Errors
+/// A message if the scene cannot be loaded or a thread pool started.
+pub fn run_switches(
+    scene: &Path,
+    configs: &[(String, Skips)],
+    threads: &[usize],
+    runs: usize,
+    spp: Option<u32>,
+    report: &mut dyn FnMut(&SwitchTiming),
+) -> Result<Vec<SwitchTiming>, String> {
+    let options = Options {
+        spp,
+        outfile: Some(PathBuf::from("bench.exr")),
+        ..Default::default()
+    };
+    let (mut setup, _) = api::load_scene(scene, options).map_err(|d| {
+        d.iter()
+            .map(|d| d.to_string())
+            .collect::<Vec<_>>()
+            .join("\n")
+    })?;
+    let fresh_film = setup.film.clone();
+    let name = scene.display().to_string();
+    let mut reference: Option<Image> = None;
+    let mut out = Vec::new();
+    for &n in threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .stack_size(integrator::RENDER_STACK_BYTES)
+            .build()
+            .map_err(|e| format!("cannot start {n} threads: {e}"))?;
+        for (config, skips) in configs {
+            let mut t = SwitchTiming {
+                scene: name.clone(),
+                threads: n,
+                config: config.clone(),
+                skips: *skips,
+                user_s: f64::INFINITY,
+                wall_s: f64::INFINITY,
+                identical: true,
+            };
+            for _ in 0..runs.max(1) {
+                setup.film = fresh_film.clone();
+                setup.skips = *skips;
+                let (user0, wall0) = (process_user_seconds(), Instant::now());
+                pool.install(|| integrator::render(&mut setup, &Progress::default()));
+                t.wall_s = t.wall_s.min(wall0.elapsed().as_secs_f64());
+                t.user_s = t.user_s.min(process_user_seconds() - user0);
+                let image = setup.film.image();
+                match &reference {
+                    Some(r) => t.identical &= same_pixels(r, &image),
+                    None => reference = Some(image),
+                }
+            }
+            report(&t);
+            out.push(t);
+        }
+    }
+    Ok(out)
+}
+
+/// A Markdown table of what each switch saves: per scene and thread count, the all-on and
+/// all-off user times, then for each switch the user time it saves (its `no NAME` time minus
+/// the all-on time) in seconds and as a share of the `no NAME` time; `*` marks an image that
+/// differs from the all-on one.
+#[must_use]
+pub fn switch_table(timings: &[SwitchTiming]) -> String {
+    let mut s = String::from("| scene | threads | all off user s | all on user s | all saves |");
+    for name in Skips::NAMES {
+        let _ = write!(s, " {name} saves |");
+    }
+    s.push_str("\n| --- | --- | --- | --- | --- |");
+    s.push_str(&" --- |".repeat(Skips::NAMES.len()));
+    s.push('\n');
+    let mut keys: Vec<(&str, usize)> = Vec::new();
+    for t in timings {
+        if !keys.contains(&(t.scene.as_str(), t.threads)) {
+            keys.push((t.scene.as_str(), t.threads));
+        }
+    }
+    for (scene, threads) in keys {
+        let find = |config: &str| {
+            timings
+                .iter()
+                .find(|t| t.scene == scene && t.threads == threads && t.config == config)
+        };
+        let Some(on) = find("all on") else { continue };
+        let saved = |t: Option<&SwitchTiming>| match t {
+            Some(t) => format!(
+                "{:.3} s ({:.1}%){}",
+                t.user_s - on.user_s,
+                100.0 * (t.user_s - on.user_s) / t.user_s,
+                if t.identical { "" } else { " *" }
+            ),
+            None => "-".into(),
+        };
+        let off = find("all off");
+        let _ = write!(
+            s,
+            "| {} | {threads} | {} | {:.3} | {} |",
+            base_name(scene),
+            off.map_or("-".into(), |t| format!("{:.3}", t.user_s)),
+            on.user_s,
+            saved(off)
+        );
+        for name in Skips::NAMES {
+            let _ = write!(s, " {} |", saved(find(&format!("no {name}"))));
+        }
+        s.push('\n');
+    }
+    s
+}
+
 fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -282,6 +473,34 @@ mod tests {
         assert_eq!(
             base_name("scenes/real/rs_pbrt-cornell_box.pbrt"),
             "rs_pbrt-cornell_box"
+        );
+    }
+
+    #[test]
+    fn switch_table_has_a_row_per_scene_and_thread_count() {
+        let configs = switch_configs(false);
+        assert_eq!(configs.len(), Skips::NAMES.len() + 2);
+        assert_eq!(configs[0].1, Skips::ALL);
+        assert_eq!(configs.last().unwrap().1, Skips::NONE);
+        let timings: Vec<SwitchTiming> = [1, 2]
+            .iter()
+            .flat_map(|&threads| {
+                configs.iter().map(move |(config, skips)| SwitchTiming {
+                    scene: "scenes/x.pbrt".into(),
+                    threads,
+                    config: config.clone(),
+                    skips: *skips,
+                    user_s: if *skips == Skips::ALL { 1.0 } else { 2.0 },
+                    wall_s: 1.0,
+                    identical: true,
+                })
+            })
+            .collect();
+        let table = switch_table(&timings);
+        assert_eq!(table.lines().count(), 4, "{table}");
+        assert!(
+            table.contains("| x | 2 | 2.000 | 1.000 | 1.000 s (50.0%) |"),
+            "{table}"
         );
     }
 

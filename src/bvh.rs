@@ -176,6 +176,12 @@ impl Bvh {
     /// Closest hit; on a hit `ray.t_max` becomes its distance and `SurfaceInteraction::prim`
     /// indexes [`Bvh::primitives`].
     pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
+        self.intersect_with(ray, false)
+    }
+
+    /// [`Bvh::intersect`]; with `lean`, the interaction of a triangle hit leaves out what no
+    /// material reads ([`Shape::interaction_lean`]).
+    pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit)> = None;
         let tri_ray = WatertightRay::new(ray);
         self.traverse(ray, |first, count, all_triangles, ray| {
@@ -205,7 +211,12 @@ impl Bvh {
             false
         });
         let (prim, hit) = best?;
-        let mut si = self.primitives[prim as usize].shape.interaction(ray, &hit);
+        let shape = &self.primitives[prim as usize].shape;
+        let mut si = if lean {
+            shape.interaction_lean(ray, &hit)
+        } else {
+            shape.interaction(ray, &hit)
+        };
         si.prim = prim;
         Some(si)
     }

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use glam::IVec2;
+use glam::{IVec2, Vec2};
 use rayon::prelude::*;
 
 use crate::bvh::NO_MATERIAL;
@@ -20,6 +20,18 @@ use crate::lights::Light;
 use crate::samplers::Sampler;
 use crate::scene::RenderSetup;
 use crate::spectrum::{is_black, luminance, Spectrum};
+
+/// Lobes that `BSDF::f` can make non-zero: all but the specular ones.
+const NON_SPECULAR: BxdfType = BxdfType(
+    BxdfType::REFLECTION.0 | BxdfType::TRANSMISSION.0 | BxdfType::DIFFUSE.0 | BxdfType::GLOSSY.0,
+);
+/// Non-specular lobes on the far side of the geometric normal.
+const NON_SPECULAR_TRANSMISSION: BxdfType =
+    BxdfType(BxdfType::TRANSMISSION.0 | BxdfType::DIFFUSE.0 | BxdfType::GLOSSY.0);
+
+/// Stack size render threads need for `api::MAX_DEPTH` recursive specular bounces (only the
+/// pages used are committed).
+pub const RENDER_STACK_BYTES: usize = 256 << 20;
 
 /// pbrt-v3's tile size.
 pub const TILE_SIZE: i32 = 16;
@@ -196,7 +208,15 @@ impl Whitted<'_> {
                     continue;
                 }
                 loop {
-                    let camera_sample = sampler.get_camera_sample(pixel);
+                    let camera_sample = if setup.skips.samples {
+                        sampler.get_camera_sample_for(
+                            pixel,
+                            setup.needs.camera_time,
+                            setup.needs.camera_lens,
+                        )
+                    } else {
+                        sampler.get_camera_sample(pixel)
+                    };
                     let (mut ray, weight) = setup.camera.generate_ray(&camera_sample);
                     stats.camera_rays += 1;
                     let mut l = Spectrum::ZERO;
@@ -229,6 +249,8 @@ impl Whitted<'_> {
         stats: &mut RenderStats,
     ) -> Spectrum {
         let scene = &self.setup.scene;
+        let skips = self.setup.skips;
+        let lean = skips.surface && !self.setup.needs.surface_uv;
         let mut l = Spectrum::ZERO;
         // Pass through surfaces without a material (bounded, unlike pbrt-v3, to avoid loops).
         // The interaction stays in place: no `Option` of it is moved around.
@@ -236,7 +258,7 @@ impl Whitted<'_> {
         let mut passes = 0;
         let si = loop {
             let hit = if passes < 64 {
-                scene.intersect(&mut ray_here)
+                scene.intersect_with(&mut ray_here, lean)
             } else {
                 None
             };
@@ -267,9 +289,23 @@ impl Whitted<'_> {
                 l += area.l(&si.it, wo);
             }
         }
-        // Add the contribution of each light source
-        for light in &scene.lights {
-            let u = sampler.get_2d();
+        // Add the contribution of each light source. Lights that surely add nothing here
+        // are skipped, their sample consumed (see `crate::skip`).
+        let scatters = bsdf.num_components(NON_SPECULAR) > 0;
+        let reflect_only = bsdf.num_components(NON_SPECULAR_TRANSMISSION) == 0;
+        for (light, reach) in scene.lights.iter().zip(&self.setup.needs.light_reach) {
+            if skips.lights && (!scatters || reach.unreachable(si.it.p, bsdf.ng, wo, reflect_only))
+            {
+                sampler.skip_2d();
+                continue;
+            }
+            let u = if skips.samples && light.is_delta() {
+                // Point, spot and distant lights do not read the sample
+                sampler.skip_2d();
+                Vec2::ZERO
+            } else {
+                sampler.get_2d()
+            };
             let Some(ls) = light.sample_li(&si.it, u) else {
                 continue;
             };
@@ -285,8 +321,17 @@ impl Whitted<'_> {
             }
         }
         if depth + 1 < self.setup.whitted.max_depth {
-            l += self.specular(&si, &bsdf, BxdfType::REFLECTION, sampler, depth, stats);
-            l += self.specular(&si, &bsdf, BxdfType::TRANSMISSION, sampler, depth, stats);
+            for kind in [BxdfType::REFLECTION, BxdfType::TRANSMISSION] {
+                if skips.specular
+                    && (!self.setup.needs.specular
+                        || bsdf.num_components(kind | BxdfType::SPECULAR) == 0)
+                {
+                    // Nothing to follow; the sample pbrt-v3 draws is consumed
+                    sampler.skip_2d();
+                    continue;
+                }
+                l += self.specular(&si, &bsdf, kind, sampler, depth, stats);
+            }
         }
         l
     }
@@ -301,9 +346,15 @@ impl Whitted<'_> {
         depth: i32,
         stats: &mut RenderStats,
     ) -> Spectrum {
-        // The sample is drawn even when unused so the sample stream matches pbrt-v3's.
-        let u = sampler.get_2d();
         let flags = kind | BxdfType::SPECULAR;
+        // The sample is drawn even when unused so the sample stream matches pbrt-v3's. With
+        // at most one matching lobe, a delta lobe, BSDF::sample_f does not read it.
+        let u = if self.setup.skips.samples && bsdf.num_components(flags) <= 1 {
+            sampler.skip_2d();
+            Vec2::ZERO
+        } else {
+            sampler.get_2d()
+        };
         if bsdf.num_components(flags) == 0 {
             return Spectrum::ZERO;
         }

@@ -25,4 +25,5 @@ pub mod samplers;
 pub mod sampling;
 pub mod scene;
 pub mod shapes;
+pub mod skip;
 pub mod spectrum;

@@ -13,6 +13,7 @@ use pbrt_rs::api::{self, Options};
 use pbrt_rs::film::Film;
 use pbrt_rs::integrator::{self, Progress, RenderStats};
 use pbrt_rs::scene::RenderSetup;
+use pbrt_rs::skip::Skips;
 use pbrt_rs::{bench, imageio, imgdiff};
 
 /// Renders pbrt-v3 scene files with pbrt-v3's Whitted integrator.
@@ -49,6 +50,10 @@ struct Cli {
     /// Write the image rendered so far every SECONDS seconds while rendering (pbrt-v4's option).
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     write_partial_images: Option<f64>,
+    /// Turn off skipping of unused work (comma-separated: surface, specular, lights,
+    /// samples, or all); the image is the same, only slower. For benchmarking.
+    #[arg(long = "no-skip", value_name = "LIST", hide = true, value_parser = parse_skips)]
+    no_skip: Option<Skips>,
     /// Accepted for pbrt-v3 compatibility; has no effect.
     #[arg(long, short = 'v')]
     verbose: bool,
@@ -107,11 +112,35 @@ struct BenchCli {
     seed: u64,
 }
 
+/// `pbrt-rs bench-switches SCENE...`: what each skip switch saves (user CPU time, best of
+/// `--runs`), and whether every image stays bit-identical.
+#[derive(Parser, Debug)]
+#[command(name = "pbrt-rs bench-switches")]
+struct BenchSwitchesCli {
+    #[arg(required = true)]
+    scenes: Vec<PathBuf>,
+    /// Thread counts to measure, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    threads: Vec<usize>,
+    /// Renders per setting; the least time counts.
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Samples per pixel, overriding the scenes'.
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Also measure each switch on by itself (against all off).
+    #[arg(long)]
+    alone: bool,
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     match args.get(1).map(String::as_str) {
         Some("imgdiff") => return imgdiff_main(ImgdiffCli::parse_from(args.iter().skip(1))),
         Some("bench") => return bench_main(BenchCli::parse_from(args.iter().skip(1))),
+        Some("bench-switches") => {
+            return bench_switches_main(BenchSwitchesCli::parse_from(args.iter().skip(1)))
+        }
         _ => {}
     }
     let cli = Cli::parse();
@@ -211,6 +240,48 @@ fn bench_main(cli: BenchCli) -> ExitCode {
     }
 }
 
+fn bench_switches_main(cli: BenchSwitchesCli) -> ExitCode {
+    let configs = bench::switch_configs(cli.alone);
+    let mut all = Vec::new();
+    for scene in &cli.scenes {
+        let mut report = |t: &bench::SwitchTiming| {
+            eprintln!(
+                "{} {}T {:<14} user {:7.3} s  wall {:7.3} s  {}",
+                t.scene,
+                t.threads,
+                t.config,
+                t.user_s,
+                t.wall_s,
+                if t.identical {
+                    "identical"
+                } else {
+                    "IMAGE DIFFERS"
+                }
+            );
+        };
+        match bench::run_switches(
+            scene,
+            &configs,
+            &cli.threads,
+            cli.runs,
+            cli.spp,
+            &mut report,
+        ) {
+            Ok(t) => all.extend(t),
+            Err(e) => {
+                eprintln!("error: {}: {e}", scene.display());
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    print!("{}", bench::switch_table(&all));
+    if all.iter().any(|t| !t.identical) {
+        eprintln!("error: some setting changed the image");
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}
+
 fn render_main(cli: Cli) -> ExitCode {
     let start = Instant::now();
     // The Whitted integrator recurses once per specular bounce: give render threads stacks
@@ -263,6 +334,9 @@ fn render_main(cli: Cli) -> ExitCode {
         }
     };
     let _ = diagnostics;
+    if let Some(skips) = cli.no_skip {
+        setup.skips = skips;
+    }
     let build_time = start.elapsed() - parse_time;
     let out_path = PathBuf::from(setup.film.filename());
     if let Err(e) = imageio::check_writable(&out_path) {
@@ -372,7 +446,12 @@ fn render_main(cli: Cli) -> ExitCode {
 }
 
 /// Stack size of render threads: room for `api::MAX_DEPTH` recursive bounces.
-const RENDER_STACK_BYTES: usize = 256 << 20;
+const RENDER_STACK_BYTES: usize = integrator::RENDER_STACK_BYTES;
+
+/// Parses `--no-skip`: the switches left on.
+fn parse_skips(s: &str) -> Result<Skips, String> {
+    Skips::all_except(s)
+}
 
 /// Parses `--write-partial-images`: a positive, finite number of seconds.
 fn parse_seconds(s: &str) -> Result<f64, String> {

@@ -91,6 +91,15 @@ impl Material {
         }
     }
 
+    /// Whether the BSDF depends on the hit's `(u, v)` or on `dndu`/`dndv` (textures, bump
+    /// maps). None does: every parameter is a constant.
+    #[must_use]
+    pub fn reads_uv(&self) -> bool {
+        match *self {
+            Material::Matte { .. } | Material::Mirror { .. } | Material::Glass { .. } => false,
+        }
+    }
+
     /// Whether the material has any specular lobe (Whitted must recurse).
     #[must_use]
     pub fn has_specular(&self) -> bool {

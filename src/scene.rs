@@ -9,6 +9,7 @@ use crate::interaction::SurfaceInteraction;
 use crate::lights::Light;
 use crate::materials::Material;
 use crate::samplers::Sampler;
+use crate::skip::{SceneNeeds, Skips};
 
 /// Geometry, lights and materials.
 #[derive(Debug, Default)]
@@ -49,6 +50,12 @@ impl Scene {
         self.bvh.intersect(ray)
     }
 
+    /// [`Scene::intersect`]; with `lean`, triangle hits leave out `(u, v)` and `dndu`/`dndv`
+    /// (see [`crate::skip`]).
+    pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
+        self.bvh.intersect_with(ray, lean)
+    }
+
     /// Whether anything blocks `ray` before `ray.t_max`.
     #[must_use]
     pub fn intersect_p(&self, ray: &Ray) -> bool {
@@ -71,4 +78,8 @@ pub struct RenderSetup {
     pub sampler: Sampler,
     pub film: Film,
     pub whitted: WhittedSettings,
+    /// What the scene uses, found when it was built.
+    pub needs: SceneNeeds,
+    /// Which unused work the render skips (all by default).
+    pub skips: Skips,
 }

@@ -2,6 +2,7 @@
 //! the render's camera, sampler, film and Whitted settings, as pbrt-v3's `RenderOptions` do.
 
 use super::*;
+use crate::skip::{SceneNeeds, Skips};
 
 impl SceneBuilder {
     /// Finishes the scene: builds the BVH, camera, film and sampler.
@@ -120,6 +121,7 @@ impl SceneBuilder {
             std::mem::take(&mut self.lights),
             std::mem::take(&mut self.materials),
         );
+        let needs = SceneNeeds::analyze(&scene, &camera);
         Ok((
             RenderSetup {
                 scene,
@@ -127,6 +129,8 @@ impl SceneBuilder {
                 sampler,
                 film,
                 whitted,
+                needs,
+                skips: Skips::ALL,
             },
             self.diagnostics,
         ))

@@ -122,6 +122,18 @@ impl Shape {
         }
     }
 
+    /// [`Shape::interaction`] without the hit's `(u, v)`, `dndu` and `dndv` (left zero) for a
+    /// scene whose materials read none of them; everything else is bit-identical. Only
+    /// triangles have a lean version (the quadrics' parameterization is their `dpdu`).
+    #[must_use]
+    pub fn interaction_lean(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        match self {
+            Shape::Triangle(t) => t.interaction_lean(ray, hit),
+            Shape::Sphere(s) => s.interaction(ray, hit),
+            Shape::Disk(d) => d.interaction(ray, hit),
+        }
+    }
+
     /// Convenience: nearest hit and its interaction.
     #[must_use]
     pub fn intersect(&self, ray: &Ray) -> Option<(f32, SurfaceInteraction)> {

@@ -7,7 +7,7 @@ use glam::{DVec2, Vec2, Vec3};
 
 use super::{Hit, Triangle};
 use crate::geometry::{coordinate_system, face_forward, gamma, Bounds3, Ray, Transform};
-use crate::interaction::{Interaction, SurfaceInteraction};
+use crate::interaction::{Interaction, Shading, SurfaceInteraction};
 use crate::sampling::uniform_sample_triangle;
 
 /// A triangle mesh, its vertices transformed to world space at creation as pbrt-v3 does.
@@ -127,6 +127,21 @@ fn partial_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
     Some(coordinate_system(ng.normalize()))
 }
 
+/// [`partial_derivatives`] for pbrt-v3's default uvs `(0,0), (1,0), (1,1)`, with the same
+/// arithmetic: the determinant is exactly 1, so `dpdu = (-dp02) - (-dp12)` and
+/// `dpdv = (-0 dp02) + (-dp12)` bit for bit.
+#[inline]
+fn default_uv_partial_derivatives(p: [Vec3; 3]) -> Option<(Vec3, Vec3)> {
+    let dp02 = p[0] - p[2];
+    let dp12 = p[1] - p[2];
+    let dpdu = dp12 - dp02;
+    let dpdv = -0.0 * dp02 - dp12;
+    if dpdu.cross(dpdv).length_squared() != 0.0 {
+        return Some((dpdu, dpdv));
+    }
+    partial_derivatives(p, [Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::ONE])
+}
+
 impl Triangle {
     #[must_use]
     pub fn world_bound(&self) -> Bounds3 {
@@ -173,46 +188,90 @@ impl Triangle {
     }
 
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        self.interaction_for(ray, hit, false)
+    }
+
+    /// [`Triangle::interaction`] without the hit's `(u, v)`, `dndu` and `dndv` (zero here),
+    /// for scenes whose materials read none of them; the rest is bit-identical.
+    pub fn interaction_lean(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        self.interaction_for(ray, hit, true)
+    }
+
+    #[inline(always)]
+    fn interaction_for(&self, ray: &Ray, hit: &Hit, lean: bool) -> SurfaceInteraction {
         let mesh = &*self.mesh;
         let v = mesh.vertex_indices(self.index);
         let p = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
-        let uv = vertex_uvs(mesh, v);
         let [b0, b1, b2] = hit.data.to_array();
 
         // Compute triangle partial derivatives
-        let (dpdu, dpdv) = partial_derivatives(p, uv).unwrap_or((Vec3::X, Vec3::Y));
+        let (dpdu, dpdv) = if lean && mesh.uv.is_none() {
+            default_uv_partial_derivatives(p)
+        } else {
+            partial_derivatives(p, vertex_uvs(mesh, v))
+        }
+        .unwrap_or((Vec3::X, Vec3::Y));
 
         // Compute error bounds for triangle intersection
         let p_abs_sum = (b0 * p[0]).abs() + (b1 * p[1]).abs() + (b2 * p[2]).abs();
         let p_error = gamma(7) * p_abs_sum;
 
-        // Interpolate (u,v) parametric coordinates and hit point
+        // Interpolate hit point
         let p_hit = b0 * p[0] + b1 * p[1] + b2 * p[2];
-        let uv_hit = b0 * uv[0] + b1 * uv[1] + b2 * uv[2];
 
-        // Fill in the interaction from the triangle hit
-        let mut si = SurfaceInteraction::new(
-            p_hit,
-            p_error,
-            uv_hit,
-            -ray.d,
-            dpdu,
-            dpdv,
-            Vec3::ZERO,
-            Vec3::ZERO,
-            ray.time,
-            false,
-        );
-
-        // Override surface normal for the triangle
+        // The triangle's own normal, which overrides the constructor's dpdu x dpdv
         let nn = (p[0] - p[2]).cross(p[1] - p[2]);
-        let n = if nn.length_squared() > 0.0 {
-            nn.normalize()
+        let mut si = if lean && nn.length_squared() > 0.0 {
+            let n = nn.normalize();
+            SurfaceInteraction {
+                it: Interaction {
+                    p: p_hit,
+                    p_error,
+                    n,
+                    wo: (-ray.d).normalize_or_zero(),
+                    time: ray.time,
+                },
+                uv: Vec2::ZERO,
+                dpdu,
+                dpdv,
+                dndu: Vec3::ZERO,
+                dndv: Vec3::ZERO,
+                shading: Shading {
+                    n,
+                    dpdu,
+                    dpdv,
+                    dndu: Vec3::ZERO,
+                    dndv: Vec3::ZERO,
+                },
+                prim: 0,
+            }
         } else {
-            si.it.n
+            // Interpolate (u,v) parametric coordinates and fill in the interaction
+            let uv = vertex_uvs(mesh, v);
+            let uv_hit = b0 * uv[0] + b1 * uv[1] + b2 * uv[2];
+            let mut si = SurfaceInteraction::new(
+                p_hit,
+                p_error,
+                uv_hit,
+                -ray.d,
+                dpdu,
+                dpdv,
+                Vec3::ZERO,
+                Vec3::ZERO,
+                ray.time,
+                false,
+            );
+            // Override surface normal for the triangle
+            let n = if nn.length_squared() > 0.0 {
+                nn.normalize()
+            } else {
+                si.it.n
+            };
+            si.it.n = n;
+            si.shading.n = n;
+            si
         };
-        si.it.n = n;
-        si.shading.n = n;
+        let n = si.it.n;
 
         if mesh.n.is_some() || mesh.s.is_some() {
             // Initialize triangle shading geometry: shading normal ns
@@ -249,7 +308,8 @@ impl Triangle {
             }
             // dndu and dndv from the vertex normals
             let (dndu, dndv) = match &mesh.n {
-                Some(mn) => {
+                Some(mn) if !lean => {
+                    let uv = vertex_uvs(mesh, v);
                     let duv02 = uv[0] - uv[2];
                     let duv12 = uv[1] - uv[2];
                     let dn1 = mn[v[0]] - mn[v[2]];
@@ -265,7 +325,7 @@ impl Triangle {
                         )
                     }
                 }
-                None => (Vec3::ZERO, Vec3::ZERO),
+                _ => (Vec3::ZERO, Vec3::ZERO),
             };
             si.set_shading_geometry(ss, ts, dndu, dndv, true);
         }

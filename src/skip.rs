@@ -1,0 +1,366 @@
+//! Skipping what a scene does not use: [`SceneNeeds`] looks at the scene once, when it is
+//! built, and the Whitted integrator leaves out the work the scene cannot see. Each kind of
+//! skipping is a switch in [`Skips`] (all on by default; `pbrt-rs --no-skip LIST` and
+//! `pbrt-rs bench-switches` turn them off one by one), and every switch leaves the image bit
+//! for bit what it is without it:
+//!
+//! - `surface`: triangle hits skip the `(u, v)` of the hit point, the normal derivatives
+//!   `dndu`/`dndv` and the geometric normal that pbrt-v3's `SurfaceInteraction` constructor
+//!   computes and the triangle then overrides, when no material reads `(u, v)` or `dndu`/`dndv`
+//!   (none of pbrt-rs's materials does: their parameters are constants). `dpdu` is kept: it
+//!   orients the BSDF's shading frame.
+//! - `specular`: a hit whose BSDF has no specular lobe of a kind does not follow that kind
+//!   (pbrt-v3's `SpecularReflect`/`SpecularTransmit` calls), and the 2D sample each of them
+//!   draws is consumed without being computed.
+//! - `lights`: a light that cannot light the hit point is not sampled and no BSDF is
+//!   evaluated for it, again consuming its 2D sample: the BSDF has no non-specular lobe (a
+//!   mirror, glass, a black matte), the point is behind a one-sided planar area light, or the
+//!   whole light is below the point's tangent plane for a BSDF that only reflects. The
+//!   geometric tests keep a margin 100 times the rounding error of the full computation, so
+//!   a light is skipped only where the full computation is certain to give zero.
+//! - `samples`: sample values that nothing reads are consumed without being computed: the
+//!   camera's time (no pbrt-rs shape moves) and lens position (for a pinhole camera), the 2D
+//!   sample of a point, spot or distant light, and the one of a specular bounce (a delta lobe
+//!   ignores it).
+//!
+//! "Consumed" means the sampler's state advances exactly as if the value had been computed
+//! ([`crate::samplers::Sampler::skip_2d`]), so every later sample of the pixel is unchanged.
+
+use glam::Vec3;
+
+use crate::camera::Camera;
+use crate::lights::{DiffuseAreaLight, Light};
+use crate::materials::Material;
+use crate::scene::Scene;
+use crate::shapes::Shape;
+
+/// Which kinds of skipping are switched on (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Skips {
+    pub surface: bool,
+    pub specular: bool,
+    pub lights: bool,
+    pub samples: bool,
+}
+
+impl Default for Skips {
+    fn default() -> Self {
+        Skips::ALL
+    }
+}
+
+impl Skips {
+    /// Every switch on (the default).
+    pub const ALL: Skips = Skips {
+        surface: true,
+        specular: true,
+        lights: true,
+        samples: true,
+    };
+    /// Every switch off: pbrt-v3's computation step by step.
+    pub const NONE: Skips = Skips {
+        surface: false,
+        specular: false,
+        lights: false,
+        samples: false,
+    };
+    /// The switches' names, as `--no-skip` takes them.
+    pub const NAMES: [&'static str; 4] = ["surface", "specular", "lights", "samples"];
+
+    fn flag(&mut self, name: &str) -> Option<&mut bool> {
+        match name {
+            "surface" => Some(&mut self.surface),
+            "specular" => Some(&mut self.specular),
+            "lights" => Some(&mut self.lights),
+            "samples" => Some(&mut self.samples),
+            _ => None,
+        }
+    }
+
+    /// These switches with `name` set to `on`; `None` for an unknown name.
+    #[must_use]
+    pub fn with(mut self, name: &str, on: bool) -> Option<Skips> {
+        *self.flag(name)? = on;
+        Some(self)
+    }
+
+    /// All switches except those in the comma-separated `list` (`all` turns every one off).
+    ///
+    /// # Errors
+    /// A message naming an unknown switch.
+    pub fn all_except(list: &str) -> Result<Skips, String> {
+        let mut s = Skips::ALL;
+        for name in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+            if name == "all" {
+                s = Skips::NONE;
+                continue;
+            }
+            s = s.with(name, false).ok_or_else(|| {
+                format!(
+                    "unknown switch \"{name}\" (known: {}, all)",
+                    Skips::NAMES.join(", ")
+                )
+            })?;
+        }
+        Ok(s)
+    }
+}
+
+/// What a scene uses, found once when it is built.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneNeeds {
+    /// Some material reads the hit's `(u, v)` or the normal derivatives `dndu`/`dndv`
+    /// (textures, bump maps). No pbrt-rs material does yet: non-constant textures are
+    /// replaced by their default values when the scene is read.
+    pub surface_uv: bool,
+    /// Some material has a specular lobe (mirror, glass): Whitted recurses.
+    pub specular: bool,
+    /// Something reads a ray's time (moving shapes or transforms; none in pbrt-rs, which
+    /// uses the start transform of animated ones).
+    pub camera_time: bool,
+    /// The camera has a lens (`"float lensradius"` above 0).
+    pub camera_lens: bool,
+    /// Meshes with per-vertex `uv`, `N`, `S` (the triangle interaction reads them).
+    pub meshes_with_uv: usize,
+    pub meshes_with_normals: usize,
+    pub meshes_with_tangents: usize,
+    /// Per light (same order as the scene's), where it can send light from.
+    pub light_reach: Vec<LightReach>,
+}
+
+impl SceneNeeds {
+    /// Looks at the scene's materials, meshes, lights and camera.
+    #[must_use]
+    pub fn analyze(scene: &Scene, camera: &Camera) -> SceneNeeds {
+        let mut needs = SceneNeeds {
+            surface_uv: scene.materials.iter().any(Material::reads_uv),
+            specular: scene.materials.iter().any(Material::has_specular),
+            camera_time: false,
+            camera_lens: camera.lens_radius > 0.0,
+            light_reach: scene.lights.iter().map(LightReach::of).collect(),
+            ..Default::default()
+        };
+        let mut seen = std::collections::HashSet::new();
+        for prim in &scene.bvh.primitives {
+            if let Shape::Triangle(t) = &prim.shape {
+                if seen.insert(std::sync::Arc::as_ptr(&t.mesh)) {
+                    needs.meshes_with_uv += usize::from(t.mesh.uv.is_some());
+                    needs.meshes_with_normals += usize::from(t.mesh.n.is_some());
+                    needs.meshes_with_tangents += usize::from(t.mesh.s.is_some());
+                }
+            }
+        }
+        needs
+    }
+}
+
+/// Where a light's light can come from, for deciding cheaply that it cannot reach a point.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightReach {
+    /// A point (point and spot lights).
+    Point(Vec3),
+    /// A direction towards the light (distant lights).
+    Direction(Vec3),
+    /// An area light: points whose convex hull holds the whole light (a triangle's vertices or
+    /// the corners of a bounding box), and for a one-sided triangle the normal of the side it
+    /// emits on.
+    Area {
+        hull: [Vec3; 8],
+        count: u8,
+        front: Option<Vec3>,
+    },
+}
+
+/// Relative margin of the geometric tests: 1e-4 of the coordinates' magnitude, 100 times more
+/// than the rounding error of the full computation (about `gamma(6)` of the magnitude for a
+/// sampled point, a few ulps for the dot products).
+const MARGIN: f32 = 1e-4;
+
+impl LightReach {
+    fn of(light: &Light) -> LightReach {
+        match light {
+            Light::Point(l) => LightReach::Point(l.p_light),
+            Light::Spot(l) => LightReach::Point(l.p_light),
+            Light::Distant(l) => LightReach::Direction(l.w_light),
+            Light::DiffuseArea(al) => area_reach(al),
+        }
+    }
+
+    /// Whether the light surely adds nothing at `p`, where the BSDF only reflects (it has no
+    /// non-specular transmission lobe) with geometric normal `ng` (the BSDF's) and outgoing
+    /// direction `wo`: the light is entirely on the other side of the tangent plane from
+    /// `wo`, or `p` is behind a one-sided light.
+    ///
+    /// With `reflect_only` false only the one-sided test is made.
+    #[must_use]
+    #[inline]
+    pub fn unreachable(&self, p: Vec3, ng: Vec3, wo: Vec3, reflect_only: bool) -> bool {
+        // pbrt-v3's BSDF::f reflects when wi.ng * wo.ng > 0; with wo.ng == 0 it never does.
+        let side = wo.dot(ng);
+        match self {
+            LightReach::Point(q) => {
+                reflect_only && {
+                    let scale = MARGIN * p.abs().max(q.abs()).max_element();
+                    side == 0.0 || below(*q - p, ng, side, scale)
+                }
+            }
+            // The same expression as BSDF::f's, so no margin is needed
+            LightReach::Direction(w) => reflect_only && !reflects(w.dot(ng) * side),
+            LightReach::Area { hull, count, front } => {
+                let hull = &hull[..*count as usize];
+                let scale = MARGIN
+                    * hull
+                        .iter()
+                        .fold(p.abs(), |m, v| m.max(v.abs()))
+                        .max_element();
+                // Behind a one-sided light: it emits towards -wi only when n . (p - q) > 0
+                if let Some(n) = front {
+                    if hull.iter().all(|&v| n.dot(p - v) < -scale) {
+                        return true;
+                    }
+                }
+                reflect_only && (side == 0.0 || hull.iter().all(|&v| below(v - p, ng, side, scale)))
+            }
+        }
+    }
+}
+
+/// BSDF::f's test for reflection from `wi.ng * wo.ng` (false for NaN too).
+#[inline]
+fn reflects(cos_product: f32) -> bool {
+    cos_product > 0.0
+}
+
+/// Whether `d` (from the point to the light) is surely on the other side of the tangent plane
+/// with normal `ng` from a direction whose dot product with `ng` is `side` (non-zero).
+#[inline]
+fn below(d: Vec3, ng: Vec3, side: f32, scale: f32) -> bool {
+    let h = d.dot(ng);
+    if side > 0.0 {
+        h < -scale
+    } else {
+        h > scale
+    }
+}
+
+fn area_reach(al: &DiffuseAreaLight) -> LightReach {
+    let mut hull = [Vec3::ZERO; 8];
+    if let Shape::Triangle(t) = &al.shape {
+        let p = t.mesh.vertices(t.index);
+        hull[..3].copy_from_slice(&p);
+        let front = if al.two_sided {
+            None
+        } else {
+            triangle_front(t)
+        };
+        return LightReach::Area {
+            hull,
+            count: 3,
+            front,
+        };
+    }
+    let b = al.shape.world_bound();
+    for (i, c) in hull.iter_mut().enumerate() {
+        *c = Vec3::new(
+            if i & 1 == 0 { b.min.x } else { b.max.x },
+            if i & 2 == 0 { b.min.y } else { b.max.y },
+            if i & 4 == 0 { b.min.z } else { b.max.z },
+        );
+    }
+    LightReach::Area {
+        hull,
+        count: 8,
+        front: None,
+    }
+}
+
+/// The normal a sampled point of triangle `t` gets (`Triangle::sample_area`), when it is the
+/// same all over the triangle: always without vertex normals, and with them when all three
+/// are clearly on one side of the face.
+fn triangle_front(t: &crate::shapes::Triangle) -> Option<Vec3> {
+    let mesh = &t.mesh;
+    let [p0, p1, p2] = mesh.vertices(t.index);
+    let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+    if n == Vec3::ZERO {
+        return None;
+    }
+    match &mesh.n {
+        Some(mn) => {
+            let v = mesh.vertex_indices(t.index);
+            let ns = [mn[v[0]], mn[v[1]], mn[v[2]]];
+            let big = ns.iter().map(|m| m.length()).fold(0.0, f32::max);
+            let margin = 1e-3 * big;
+            if ns.iter().all(|m| n.dot(*m) > margin) {
+                Some(n)
+            } else if ns.iter().all(|m| n.dot(*m) < -margin) {
+                Some(-n)
+            } else {
+                None
+            }
+        }
+        None if mesh.reverse_orientation ^ mesh.transform_swaps_handedness => Some(-n),
+        None => Some(n),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn switch_lists_parse() {
+        assert_eq!(Skips::all_except("").unwrap(), Skips::ALL);
+        assert_eq!(Skips::all_except("all").unwrap(), Skips::NONE);
+        let s = Skips::all_except("lights, samples").unwrap();
+        assert!(s.surface && s.specular && !s.lights && !s.samples);
+        assert!(Skips::all_except("uv").is_err());
+        for name in Skips::NAMES {
+            assert_eq!(
+                Skips::NONE.with(name, true).unwrap().with(name, false),
+                Some(Skips::NONE)
+            );
+        }
+    }
+
+    fn area(hull: &[Vec3], front: Option<Vec3>) -> LightReach {
+        let mut h = [Vec3::ZERO; 8];
+        h[..hull.len()].copy_from_slice(hull);
+        LightReach::Area {
+            hull: h,
+            count: hull.len() as u8,
+            front,
+        }
+    }
+
+    #[test]
+    fn reach_tests_are_conservative() {
+        // A downward-facing light square above the origin
+        let light = [
+            Vec3::new(-1.0, 2.0, -1.0),
+            Vec3::new(1.0, 2.0, -1.0),
+            Vec3::new(0.0, 2.0, 1.0),
+        ];
+        let down = area(&light, Some(-Vec3::Y));
+        let up = Vec3::Y;
+        // A floor point facing up sees it; one facing down (seen from below) does not
+        assert!(!down.unreachable(Vec3::ZERO, up, up, true));
+        assert!(down.unreachable(Vec3::ZERO, -up, -up, true));
+        // A transmitting BSDF is not culled by its tangent plane
+        assert!(!down.unreachable(Vec3::ZERO, -up, -up, false));
+        // Above the light: behind its emitting side, whatever the BSDF
+        assert!(down.unreachable(Vec3::new(0.0, 3.0, 0.0), up, up, false));
+        // In the light's plane (within the margin): not culled
+        assert!(!down.unreachable(Vec3::new(5.0, 2.0, 0.0), up, up, false));
+        // A wall whose plane cuts the light is not culled
+        assert!(!down.unreachable(Vec3::new(0.0, 1.0, 0.0), Vec3::X, Vec3::X, true));
+        // Point and directional lights
+        let p = LightReach::Point(Vec3::new(0.0, 1.0, 0.0));
+        assert!(!p.unreachable(Vec3::ZERO, up, up, true));
+        assert!(p.unreachable(Vec3::ZERO, -up, -up, true));
+        assert!(p.unreachable(Vec3::ZERO, up, Vec3::X, true)); // wo in the tangent plane
+        assert!(!p.unreachable(Vec3::ZERO, -up, -up, false));
+        let d = LightReach::Direction(up);
+        assert!(!d.unreachable(Vec3::ZERO, up, up, true));
+        assert!(d.unreachable(Vec3::ZERO, up, -up, true));
+    }
+}
