@@ -19,6 +19,7 @@ use crate::interaction::SurfaceInteraction;
 use crate::lights::Light;
 use crate::samplers::Sampler;
 use crate::scene::RenderSetup;
+use crate::skip::{SceneNeeds, Skips};
 use crate::spectrum::{is_black, luminance, Spectrum};
 
 /// Lobes that `BSDF::f` can make non-zero: all but the specular ones.
@@ -171,6 +172,23 @@ impl Merger<'_> {
     }
 }
 
+/// The sampler dimensions (bit masks, 1D and 2D) this integrator never reads: Whitted draws
+/// a single 1D sample per camera sample (the time), so every 1D dimension after the first;
+/// with the `samples` switch also the time and lens dimensions the camera does not use.
+fn unread_dimensions(skips: Skips, needs: &SceneNeeds) -> (u64, u64) {
+    let mut unread_1d = !1u64;
+    let mut unread_2d = 0;
+    if skips.samples {
+        if !needs.camera_time {
+            unread_1d |= 1;
+        }
+        if !needs.camera_lens {
+            unread_2d |= 2;
+        }
+    }
+    (unread_1d, unread_2d)
+}
+
 struct Whitted<'a> {
     setup: &'a RenderSetup,
 }
@@ -184,6 +202,10 @@ impl Whitted<'_> {
     ) -> (FilmTile, RenderStats) {
         let setup = self.setup;
         let mut sampler: Sampler = setup.sampler.clone_seeded(seed);
+        if setup.skips.tables {
+            let (unread_1d, unread_2d) = unread_dimensions(setup.skips, &setup.needs);
+            sampler.set_unread_dimensions(unread_1d, unread_2d);
+        }
         let mut film_tile = setup.film.tile(bounds);
         let mut stats = RenderStats::default();
         if cancel.load(Ordering::Relaxed) {

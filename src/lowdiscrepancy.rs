@@ -227,6 +227,32 @@ pub fn shuffle<T>(samples: &mut [T], count: usize, n_dimensions: usize, rng: &mu
     }
 }
 
+/// Advances `rng` exactly as [`shuffle`] of `count` items does (any `n_dimensions`), without
+/// moving anything.
+pub fn skip_shuffle(count: usize, rng: &mut Rng) {
+    for i in 0..count {
+        rng.skip_u32_below((count - i) as u32);
+    }
+}
+
+/// Advances `rng` exactly as [`van_der_corput`] (`two_d` false) or [`sobol_2d`] (`two_d`
+/// true) with these counts does, without computing the samples.
+pub fn skip_02_samples(
+    n_samples_per_pixel_sample: usize,
+    n_pixel_samples: usize,
+    two_d: bool,
+    rng: &mut Rng,
+) {
+    rng.uniform_u32();
+    if two_d {
+        rng.uniform_u32();
+    }
+    for _ in 0..n_pixel_samples {
+        skip_shuffle(n_samples_per_pixel_sample, rng);
+    }
+    skip_shuffle(n_pixel_samples, rng);
+}
+
 /// The index whose first `n_digits` base-`base` digits, reversed, give `inverse`.
 #[must_use]
 pub fn inverse_radical_inverse(base: u64, inverse: u64, n_digits: u32) -> u64 {
@@ -598,6 +624,25 @@ pub fn sobol_interval_to_index(log2_resolution: u32, frame: u64, p: IVec2) -> u6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn skips_advance_the_generator_as_the_fills_do() {
+        for n in [1usize, 2, 5, 16, 64] {
+            let mut a = Rng::with_sequence(n as u64);
+            let mut b = a.clone();
+            let mut v = vec![0.0f32; n];
+            shuffle(&mut v, n, 1, &mut a);
+            skip_shuffle(n, &mut b);
+            assert_eq!(a, b);
+            van_der_corput(1, n, &mut v, &mut a);
+            skip_02_samples(1, n, false, &mut b);
+            assert_eq!(a, b);
+            let mut v2 = vec![glam::Vec2::ZERO; n];
+            sobol_2d(1, n, &mut v2, &mut a);
+            skip_02_samples(1, n, true, &mut b);
+            assert_eq!(a, b);
+        }
+    }
 
     #[test]
     fn prime_tables() {

@@ -79,6 +79,18 @@ impl Rng {
         }
     }
 
+    /// Draws exactly what [`Rng::uniform_u32_below`] draws for `b` (at least 1), without
+    /// computing the result: for a value nothing reads.
+    pub fn skip_u32_below(&mut self, b: u32) {
+        loop {
+            let r = self.uniform_u32();
+            // Accepted when r >= 2^32 mod b, which is below b
+            if r >= b || r >= b.wrapping_neg() % b {
+                return;
+            }
+        }
+    }
+
     /// A uniform `f32` in `[0, 1)`: `min(ONE_MINUS_EPSILON, u * 2^-32)`.
     pub fn uniform_f32(&mut self) -> f32 {
         // The u32 is rounded to f32 first, as in C++'s `uint32_t * float`.
@@ -246,6 +258,20 @@ mod tests {
         for _ in 0..10000 {
             let u = rng.uniform_f32();
             assert!((0.0..1.0).contains(&u));
+        }
+    }
+
+    #[test]
+    fn skip_below_draws_what_uniform_below_draws() {
+        // 3e9 rejects about 30% of draws, so rejections are exercised
+        for b in [1u32, 2, 3, 7, 1000, 3_000_000_000, u32::MAX] {
+            for seq in 0..200 {
+                let mut a = Rng::with_sequence(seq);
+                let mut c = a.clone();
+                a.uniform_u32_below(b);
+                c.skip_u32_below(b);
+                assert_eq!(a, c, "b = {b}, sequence {seq}");
+            }
         }
     }
 

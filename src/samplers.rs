@@ -22,8 +22,8 @@
 use crate::lowdiscrepancy::{compute_radical_inverse_permutations, prime_sum};
 use crate::lowdiscrepancy::{
     inverse_radical_inverse, radical_inverse, sample_generator_matrix, scrambled_radical_inverse,
-    shuffle, sobol_2d, sobol_sample, van_der_corput, SobolIntervalToIndex, C_MAX_MIN_DIST,
-    NUM_SOBOL_DIMENSIONS, PRIME_TABLE_SIZE,
+    shuffle, skip_02_samples, skip_shuffle, sobol_2d, sobol_sample, van_der_corput,
+    SobolIntervalToIndex, C_MAX_MIN_DIST, NUM_SOBOL_DIMENSIONS, PRIME_TABLE_SIZE,
 };
 use crate::rng::{mix_seed, splitmix64, Rng, ONE_MINUS_EPSILON};
 use glam::{IVec2, Vec2};
@@ -273,6 +273,22 @@ impl Sampler {
         s
     }
 
+    /// Declares dimensions that will never be read (bit `d` of `unread_1d` / `unread_2d`:
+    /// 1D / 2D dimension `d`): the samplers that fill per-pixel tables (stratified,
+    /// 02sequence, maxmindist) then leave those tables alone, advancing their generator
+    /// exactly as filling them would, so every other sample is unchanged. The others need
+    /// nothing (they compute a dimension only when it is drawn).
+    pub fn set_unread_dimensions(&mut self, unread_1d: u64, unread_2d: u64) {
+        let pixel = match self {
+            Sampler::Stratified(s) => &mut s.pixel,
+            Sampler::ZeroTwo(s) => &mut s.pixel,
+            Sampler::MaxMinDist(s) => &mut s.pixel,
+            Sampler::Random(_) | Sampler::Halton(_) | Sampler::Sobol(_) => return,
+        };
+        pixel.unread_1d = unread_1d;
+        pixel.unread_2d = unread_2d;
+    }
+
     /// Starts sampling pixel `p` at its sample 0.
     pub fn start_pixel(&mut self, p: IVec2) {
         match self {
@@ -486,6 +502,10 @@ pub struct PixelSamples {
     sample_index: u64,
     rng: Rng,
     seed: u64,
+    /// Bit `d` set: 1D (2D) dimension `d` is never read, so its table is not filled in (the
+    /// generator still advances as if it were).
+    unread_1d: u64,
+    unread_2d: u64,
 }
 
 impl PixelSamples {
@@ -501,7 +521,19 @@ impl PixelSamples {
             sample_index: 0,
             rng,
             seed,
+            unread_1d: 0,
+            unread_2d: 0,
         }
+    }
+
+    /// Whether 1D dimension `d` is filled in.
+    fn fills_1d(&self, d: usize) -> bool {
+        d >= 64 || self.unread_1d >> d & 1 == 0
+    }
+
+    /// Whether 2D dimension `d` is filled in.
+    fn fills_2d(&self, d: usize) -> bool {
+        d >= 64 || self.unread_2d >> d & 1 == 0
     }
 
     fn reseed(&mut self, tile_seed: u64) {
@@ -644,11 +676,25 @@ impl StratifiedSampler {
         let ps = &mut self.pixel;
         // Generate single stratified samples for the pixel
         for d in 0..ps.n_dimensions {
+            if !ps.fills_1d(d) {
+                if self.jitter {
+                    ps.rng.advance(n as i64);
+                }
+                skip_shuffle(n, &mut ps.rng);
+                continue;
+            }
             let r = ps.dim_range(d);
             stratified_sample_1d(&mut ps.samples_1d[r.clone()], &mut ps.rng, self.jitter);
             shuffle(&mut ps.samples_1d[r], n, 1, &mut ps.rng);
         }
         for d in 0..ps.n_dimensions {
+            if !ps.fills_2d(d) {
+                if self.jitter {
+                    ps.rng.advance(2 * (nx * ny) as i64);
+                }
+                skip_shuffle(n, &mut ps.rng);
+                continue;
+            }
             let r = ps.dim_range(d);
             stratified_sample_2d(
                 &mut ps.samples_2d[r.clone()],
@@ -675,10 +721,18 @@ impl ZeroTwoSampler {
         let ps = &mut self.pixel;
         // Generate 1D and 2D pixel sample components using the (0,2)-sequence
         for d in 0..ps.n_dimensions {
+            if !ps.fills_1d(d) {
+                skip_02_samples(1, n, false, &mut ps.rng);
+                continue;
+            }
             let r = ps.dim_range(d);
             van_der_corput(1, n, &mut ps.samples_1d[r], &mut ps.rng);
         }
         for d in 0..ps.n_dimensions {
+            if !ps.fills_2d(d) {
+                skip_02_samples(1, n, true, &mut ps.rng);
+                continue;
+            }
             let r = ps.dim_range(d);
             sobol_2d(1, n, &mut ps.samples_2d[r], &mut ps.rng);
         }
@@ -711,10 +765,18 @@ impl MaxMinDistSampler {
         }
         // Generate remaining samples
         for d in 0..ps.n_dimensions {
+            if !ps.fills_1d(d) {
+                skip_02_samples(1, n, false, &mut ps.rng);
+                continue;
+            }
             let r = ps.dim_range(d);
             van_der_corput(1, n, &mut ps.samples_1d[r], &mut ps.rng);
         }
         for d in 1..ps.n_dimensions {
+            if !ps.fills_2d(d) {
+                skip_02_samples(1, n, true, &mut ps.rng);
+                continue;
+            }
             let r = ps.dim_range(d);
             sobol_2d(1, n, &mut ps.samples_2d[r], &mut ps.rng);
         }

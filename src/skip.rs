@@ -22,6 +22,10 @@
 //!   camera's time (no pbrt-rs shape moves) and lens position (for a pinhole camera), the 2D
 //!   sample of a point, spot or distant light, and the one of a specular bounce (a delta lobe
 //!   ignores it).
+//! - `tables`: the samplers that fill per-pixel tables of samples (stratified, 02sequence,
+//!   maxmindist) leave out the dimensions the render never reads: every 1D dimension after
+//!   the first (Whitted draws one 1D sample, the camera's time), and with `samples` the time
+//!   and lens dimensions too; their generator advances exactly as filling them would.
 //!
 //! "Consumed" means the sampler's state advances exactly as if the value had been computed
 //! ([`crate::samplers::Sampler::skip_2d`]), so every later sample of the pixel is unchanged.
@@ -41,6 +45,7 @@ pub struct Skips {
     pub specular: bool,
     pub lights: bool,
     pub samples: bool,
+    pub tables: bool,
 }
 
 impl Default for Skips {
@@ -56,6 +61,7 @@ impl Skips {
         specular: true,
         lights: true,
         samples: true,
+        tables: true,
     };
     /// Every switch off: pbrt-v3's computation step by step.
     pub const NONE: Skips = Skips {
@@ -63,9 +69,10 @@ impl Skips {
         specular: false,
         lights: false,
         samples: false,
+        tables: false,
     };
     /// The switches' names, as `--no-skip` takes them.
-    pub const NAMES: [&'static str; 4] = ["surface", "specular", "lights", "samples"];
+    pub const NAMES: [&'static str; 5] = ["surface", "specular", "lights", "samples", "tables"];
 
     fn flag(&mut self, name: &str) -> Option<&mut bool> {
         match name {
@@ -73,6 +80,7 @@ impl Skips {
             "specular" => Some(&mut self.specular),
             "lights" => Some(&mut self.lights),
             "samples" => Some(&mut self.samples),
+            "tables" => Some(&mut self.tables),
             _ => None,
         }
     }
