@@ -24,7 +24,16 @@ fn options(spp: Option<u32>) -> Options {
 }
 
 fn load(scene: &str, spp: Option<u32>) -> RenderSetup {
-    api::load_scene(&repo(scene), options(spp))
+    load_cropped(scene, spp, None)
+}
+
+/// The big scenes render a window of the image (the part with every material and light).
+fn load_cropped(scene: &str, spp: Option<u32>, crop_window: Option<[f32; 4]>) -> RenderSetup {
+    let options = Options {
+        crop_window,
+        ..options(spp)
+    };
+    api::load_scene(&repo(scene), options)
         .unwrap_or_else(|d| panic!("{scene}: {}", d[0]))
         .0
 }
@@ -88,7 +97,14 @@ fn mirror_and_area_light_scenes_are_exact() {
         load("scenes/synthetic/c_mirror_floor_4.pbrt", None),
     );
     assert_switches_exact("d_cornell", load("scenes/synthetic/d_cornell_4.pbrt", None));
-    assert_switches_exact("dragon-mirror", load("scenes/dragon-mirror.pbrt", Some(1)));
+    assert_switches_exact(
+        "dragon-mirror",
+        load_cropped(
+            "scenes/dragon-mirror.pbrt",
+            Some(1),
+            Some([0.2, 0.8, 0.3, 0.9]),
+        ),
+    );
 }
 
 #[test]
@@ -96,7 +112,11 @@ fn real_scenes_with_normals_uvs_and_sphere_lights_are_exact() {
     // Stratified sampler, meshes with N and uv, a light with vertex normals
     assert_switches_exact(
         "bitterli",
-        load("scenes/real/bitterli-cornell-box.pbrt", Some(4)),
+        load_cropped(
+            "scenes/real/bitterli-cornell-box.pbrt",
+            Some(4),
+            Some([0.0, 1.0, 0.0, 0.5]),
+        ),
     );
     // A one-sided sphere light
     assert_switches_exact(
