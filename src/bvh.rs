@@ -61,10 +61,14 @@ impl Prim<'_> {
         }
     }
 
-    fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
-        match self {
-            Prim::One(p) => p.shape.interaction(ray, hit),
-            Prim::MeshTriangle(t) => t.interaction(ray, hit),
+    /// The interaction of a hit; with `lean`, leaving out what no material reads
+    /// ([`Shape::interaction_lean`]).
+    fn interaction(&self, ray: &Ray, hit: &Hit, lean: bool) -> SurfaceInteraction {
+        match (self, lean) {
+            (Prim::One(p), false) => p.shape.interaction(ray, hit),
+            (Prim::One(p), true) => p.shape.interaction_lean(ray, hit),
+            (Prim::MeshTriangle(t), false) => t.interaction(ray, hit),
+            (Prim::MeshTriangle(t), true) => t.interaction_lean(ray, hit),
         }
     }
 
@@ -293,6 +297,12 @@ impl Bvh {
     /// Closest hit; on a hit `ray.t_max` becomes its distance and `SurfaceInteraction::prim`
     /// is the primitive's id (see [`Bvh::build_with_meshes`]).
     pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
+        self.intersect_with(ray, false)
+    }
+
+    /// [`Bvh::intersect`]; with `lean`, the interaction of a triangle hit leaves out what no
+    /// material reads ([`Shape::interaction_lean`]).
+    pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit)> = None;
         let tri_ray = WatertightRay::new(ray);
         self.traverse(ray, |first, count, all_triangles, ray| {
@@ -322,7 +332,7 @@ impl Bvh {
             false
         });
         let (prim, hit) = best?;
-        let mut si = self.prim(prim).interaction(ray, &hit);
+        let mut si = self.prim(prim).interaction(ray, &hit, lean);
         si.prim = prim;
         Some(si)
     }
