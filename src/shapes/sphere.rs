@@ -82,6 +82,9 @@ impl Sphere {
     pub fn intersect_hit(&self, r: &Ray) -> Option<Hit> {
         // Transform the ray to object space
         let (ray, o_err, d_err) = self.world_to_object.ray_with_error(r);
+        if misses_sphere(ray.o, ray.d, self.radius) {
+            return None;
+        }
 
         // Compute quadratic sphere coefficients with their error intervals
         let ox = EFloat::new(ray.o.x, o_err.x);
@@ -282,5 +285,63 @@ impl Sphere {
         let sin_theta_max2 = self.radius * self.radius / reference.p.distance_squared(p_center);
         let cos_theta_max = (1.0 - sin_theta_max2).max(0.0).sqrt();
         uniform_cone_pdf(cos_theta_max)
+    }
+}
+
+/// Whether the quadratic of a ray `o + t d` against a sphere of `radius` has a negative
+/// discriminant: the central values of [`quadratic`]'s coefficients, with the same `f32`
+/// operations (the error intervals never change them) and the same `f64` discriminant, so
+/// this decides exactly as `quadratic` does, without the cost of the intervals.
+#[inline]
+fn misses_sphere(o: Vec3, d: Vec3, radius: f32) -> bool {
+    let a = d.x * d.x + d.y * d.y + d.z * d.z;
+    let b = 2.0 * (d.x * o.x + d.y * o.y + d.z * o.z);
+    let c = o.x * o.x + o.y * o.y + o.z * o.z - radius * radius;
+    f64::from(b) * f64::from(b) - 4.0 * f64::from(a) * f64::from(c) < 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cheap miss test agrees with the interval quadratic on random rays, grazing ones
+    /// included.
+    #[test]
+    fn miss_test_matches_the_quadratic() {
+        let mut rng = crate::rng::Rng::with_sequence(3);
+        let mut u = || rng.uniform_f32() * 2.0 - 1.0;
+        let (mut hits, mut misses) = (0, 0);
+        for k in 0..200_000 {
+            let radius = 0.01 + 10.0 * (u() + 1.0);
+            let o = Vec3::new(u(), u(), u()) * 4.0 * radius;
+            // Aim near the silhouette so that many rays graze
+            let target = Vec3::new(u(), u(), u()).normalize_or_zero() * radius * (1.0 + 1e-3 * u());
+            let d = if k % 2 == 0 {
+                target - o
+            } else {
+                Vec3::new(u(), u(), u())
+            };
+            let ex = EFloat::exact;
+            let (ox, oy, oz) = (ex(o.x), ex(o.y), ex(o.z));
+            let (dx, dy, dz) = (ex(d.x), ex(d.y), ex(d.z));
+            let a = dx * dx + dy * dy + dz * dz;
+            let b = 2.0 * (dx * ox + dy * oy + dz * oz);
+            let c = ox * ox + oy * oy + oz * oz - ex(radius) * ex(radius);
+            let by_quadratic = quadratic(a, b, c).is_none();
+            assert_eq!(
+                misses_sphere(o, d, radius),
+                by_quadratic,
+                "o {o} d {d} r {radius}"
+            );
+            if by_quadratic {
+                misses += 1;
+            } else {
+                hits += 1;
+            }
+        }
+        assert!(
+            hits > 10_000 && misses > 10_000,
+            "{hits} hits, {misses} misses"
+        );
     }
 }
