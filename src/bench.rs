@@ -49,12 +49,7 @@ pub fn run(
             outfile: Some(PathBuf::from("bench.exr")),
             ..Default::default()
         };
-        let (mut setup, _) = api::load_scene(scene, options).map_err(|d| {
-            d.iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join("\n")
-        })?;
+        let mut setup = load(scene, options)?;
         let stats = integrator::render(&mut setup, &Progress::default());
         let image = setup.film.image();
         let wall_s = start.elapsed().as_secs_f64();
@@ -68,6 +63,18 @@ pub fn run(
         });
     }
     Ok(out)
+}
+
+/// Loads `scene` for a benchmark; its errors become one message.
+fn load(scene: &Path, options: Options) -> Result<crate::scene::RenderSetup, String> {
+    api::load_scene(scene, options)
+        .map(|(setup, _)| setup)
+        .map_err(|d| {
+            d.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("\n")
+        })
 }
 
 /// The scene's name without a trailing `_<spp>` (`a_point_shadow_16` -> `a_point_shadow`).
@@ -375,12 +382,7 @@ pub fn run_switches(
         outfile: Some(PathBuf::from("bench.exr")),
         ..Default::default()
     };
-    let (mut setup, _) = api::load_scene(scene, options).map_err(|d| {
-        d.iter()
-            .map(|d| d.to_string())
-            .collect::<Vec<_>>()
-            .join("\n")
-    })?;
+    let mut setup = load(scene, options)?;
     let fresh_film = setup.film.clone();
     let name = scene.display().to_string();
     let mut reference: Option<Image> = None;
