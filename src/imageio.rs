@@ -232,7 +232,7 @@ fn temp_path(path: &Path) -> PathBuf {
 fn write_exr(path: &Path, img: &Image, origin: IVec2, full: IVec2) -> Result<(), String> {
     use exr::prelude::{
         Encoding, Image as ExrImage, ImageAttributes, IntegerBounds, Layer, LayerAttributes,
-        SpecificChannels, Vec2 as ExrVec2, WritableImage,
+        LineOrder, SpecificChannels, Vec2 as ExrVec2, WritableImage,
     };
     let channels = SpecificChannels::rgb(|p: ExrVec2<usize>| {
         let v = img.pixels[p.y() * img.width + p.x()];
@@ -242,7 +242,12 @@ fn write_exr(path: &Path, img: &Image, origin: IVec2, full: IVec2) -> Result<(),
     let layer = Layer::new(
         (img.width, img.height),
         LayerAttributes::default().with_position(position),
-        Encoding::default(),
+        // Blocks in file order, not in the order parallel compression finishes them, so the
+        // same pixels always give the same bytes
+        Encoding {
+            line_order: LineOrder::Increasing,
+            ..Encoding::default()
+        },
         channels,
     );
     let display = if full.x > 0 && full.y > 0 {
@@ -441,6 +446,22 @@ mod tests {
         write_image(&p, &img).unwrap();
         assert_eq!(read_image(&p).unwrap(), img);
         assert_eq!(only_file(&d), vec!["a.exr".to_string()]);
+    }
+
+    /// An image big enough for many compressed blocks, which parallel compression finishes
+    /// in varying order, is written to the same bytes every time.
+    #[test]
+    fn exr_bytes_are_deterministic() {
+        let d = test_dir("exr-bytes");
+        let img = gradient(400, 300);
+        let first = d.join("first.exr");
+        write_image(&first, &img).unwrap();
+        let expected = fs::read(&first).unwrap();
+        for k in 0..8 {
+            let p = d.join(format!("again{k}.exr"));
+            write_image(&p, &img).unwrap();
+            assert!(fs::read(&p).unwrap() == expected, "write {k} differs");
+        }
     }
 
     #[test]
