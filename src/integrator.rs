@@ -278,30 +278,27 @@ impl Whitted<'_> {
         // The interaction stays in place: no `Option` of it is moved around.
         let mut ray_here = *ray;
         let mut passes = 0;
-        let si = loop {
-            let hit = if passes < 64 {
+        let mut hit = scene.intersect_with(&mut ray_here, lean);
+        while let Some(h) = &hit {
+            if scene.bvh.material(h.prim) != NO_MATERIAL {
+                break;
+            }
+            ray_here = h.spawn_ray(ray_here.d);
+            passes += 1;
+            hit = if passes < 64 {
                 scene.intersect_with(&mut ray_here, lean)
             } else {
                 None
             };
-            match hit {
-                Some(hit) if scene.bvh.material(hit.prim) != NO_MATERIAL => {
-                    break hit;
-                }
-                Some(hit) => {
-                    ray_here = hit.spawn_ray(ray_here.d);
-                    passes += 1;
-                }
-                None => {
-                    for &i in &scene.infinite_lights {
-                        l += scene.lights[i].le(ray);
-                    }
-                    return l;
-                }
+        }
+        let Some(si) = &hit else {
+            for &i in &scene.infinite_lights {
+                l += scene.lights[i].le(ray);
             }
+            return l;
         };
         let material = &scene.materials[scene.bvh.material(si.prim) as usize];
-        let bsdf = material.compute_bsdf(&si, TransportMode::Radiance);
+        let bsdf = material.compute_bsdf(si, TransportMode::Radiance);
         let wo = si.it.wo;
         let n = si.shading.n;
         // Compute emitted light if the ray hit an area light source
@@ -351,7 +348,7 @@ impl Whitted<'_> {
                     sampler.skip_2d();
                     continue;
                 }
-                l += self.specular(&si, &bsdf, kind, sampler, depth, stats);
+                l += self.specular(si, &bsdf, kind, sampler, depth, stats);
             }
         }
         l
