@@ -257,7 +257,7 @@ impl Bvh {
         match self.primitives.get(id as usize) {
             Some(p) => Prim::One(p),
             None => {
-                let m = self.mesh_first.partition_point(|&first| first <= id) - 1;
+                let m = self.mesh_of(id);
                 Prim::MeshTriangle(Triangle {
                     mesh: &*self.meshes[m].mesh,
                     index: id - self.mesh_first[m],
@@ -272,11 +272,14 @@ impl Bvh {
     pub fn material(&self, id: u32) -> u32 {
         match self.primitives.get(id as usize) {
             Some(p) => p.material,
-            None => {
-                let m = self.mesh_first.partition_point(|&first| first <= id) - 1;
-                self.meshes[m].material
-            }
+            None => self.meshes[self.mesh_of(id)].material,
         }
+    }
+
+    /// The mesh holding triangle `id` (an id past [`Bvh::primitives`]).
+    #[inline]
+    fn mesh_of(&self, id: u32) -> usize {
+        self.mesh_first.partition_point(|&first| first <= id) - 1
     }
 
     /// The area light of primitive `id`, as an index into the scene's lights.
