@@ -72,6 +72,24 @@ impl Prim<'_> {
         }
     }
 
+    /// [`Prim::interaction`] for a triangle that went into a group, whose vertices are `p`.
+    fn grouped_interaction(
+        &self,
+        p: [Vec3; 3],
+        ray: &Ray,
+        h: &Hit,
+        lean: bool,
+    ) -> SurfaceInteraction {
+        match self {
+            Prim::One(Primitive {
+                shape: Shape::Triangle(t),
+                ..
+            }) => t.interaction_with_vertices(p, ray, h, lean),
+            Prim::MeshTriangle(t) => t.interaction_with_vertices(p, ray, h, lean),
+            Prim::One(_) => self.interaction(ray, h, lean),
+        }
+    }
+
     /// The vertices of a triangle whose hits [`Triangle::intersect_hit`] never rejects, so
     /// that a group of four tests it exactly.
     fn groupable_vertices(&self) -> Option<[Vec3; 3]> {
@@ -85,6 +103,9 @@ impl Prim<'_> {
         }
     }
 }
+
+/// Where a grouped triangle's vertices are: its group in [`Bvh::groups`] and its lane.
+type GroupLane = (usize, usize);
 
 /// pbrt-v3's `LinearBVHNode`: a leaf's first primitive and count, or an interior node's
 /// second child (the first follows it directly) and split axis.
@@ -211,44 +232,98 @@ impl Bvh {
         let mut nodes = Vec::with_capacity(count);
         close_gaps(sparse, 0, &mut nodes);
         drop(room);
-        // Copy the vertices of leaves made only of triangles into groups of four; the other
-        // leaves keep their primitives' ids
-        let groupable = |node: &LinearNode| {
-            order[node.offset as usize..][..node.n_prims as usize]
-                .iter()
-                .all(|&id| bvh.prim(id).groupable_vertices().is_some())
-        };
-        let (mut n_groups, mut n_refs) = (0, 0);
-        for node in nodes.iter().filter(|n| n.n_prims > 0) {
-            if groupable(node) {
-                n_groups += (node.n_prims as usize).div_ceil(4);
-            } else {
-                n_refs += node.n_prims as usize;
-            }
-        }
-        let mut groups = Vec::with_capacity(n_groups);
-        let mut refs = Vec::with_capacity(n_refs);
+        bvh.fill_leaves(&mut nodes, order);
+        bvh.nodes = nodes;
+        bvh
+    }
+
+    /// Gives the leaves of `nodes` their primitives, `order` holding their ids leaf by leaf:
+    /// leaves made only of triangles that [`Prim::groupable_vertices`] copy those vertices
+    /// into [`Bvh::groups`], the others list their ids in [`Bvh::refs`].
+    ///
+    /// A mesh all of whose triangles went into groups, and which has no per-vertex normals,
+    /// tangents or uvs, then gives up its own vertex arrays: hits on it are shaded from the
+    /// groups' copy. To keep the peak low, the leaves' vertex indices are first gathered in
+    /// chunks, so the meshes' index arrays can go before the groups are made, and each chunk
+    /// goes as soon as its groups are.
+    fn fill_leaves(&mut self, nodes: &mut [LinearNode], order: Vec<u32>) {
+        // 32 MiB: big enough that the system allocator maps each chunk on its own and gives
+        // the memory back as soon as it is freed (smaller blocks would stay in its heap)
+        const CHUNK: usize = 1 << 21;
+        let mut mesh_in_refs = vec![false; self.meshes.len()];
+        let (mut chunks, mut refs, mut n_groups) = (Vec::new(), Vec::new(), 0);
+        let mut chunk: Vec<[u32; 4]> = Vec::new();
+        let mut next = 0;
         for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
-            let leaf = &order[node.offset as usize..][..node.n_prims as usize];
-            if groupable(node) {
+            // Leaves cover `order` in sequence, in the nodes' depth-first order
+            debug_assert_eq!(node.offset as usize, next);
+            let leaf = &order[next..][..node.n_prims as usize];
+            next += leaf.len();
+            if leaf
+                .iter()
+                .all(|&id| self.prim(id).groupable_vertices().is_some())
+            {
                 node.all_triangles = true;
-                node.offset = groups.len() as u32;
-                for ids in leaf.chunks(4) {
-                    let mut tris = [[Vec3::ZERO; 3]; 4];
-                    for (tri, &id) in tris.iter_mut().zip(ids) {
-                        *tri = bvh.prim(id).groupable_vertices().expect("checked above");
+                n_groups += leaf.len().div_ceil(4);
+                for &id in leaf {
+                    let [a, b, c] = match self.prim(id) {
+                        Prim::MeshTriangle(t) => t.mesh.vertex_indices(t.index).map(|i| i as u32),
+                        Prim::One(_) => [0; 3],
+                    };
+                    if chunk.len() == CHUNK {
+                        chunks.push(std::mem::replace(&mut chunk, Vec::with_capacity(CHUNK)));
                     }
-                    groups.push(TriGroup::new(&tris[..ids.len()], ids));
+                    chunk.push([id, a, b, c]);
                 }
             } else {
                 node.offset = refs.len() as u32;
                 refs.extend_from_slice(leaf);
+                for &id in leaf {
+                    if let Some(m) = self.mesh_index(id) {
+                        mesh_in_refs[m] = true;
+                    }
+                }
             }
         }
-        bvh.nodes = nodes;
-        bvh.groups = groups;
-        bvh.refs = refs;
-        bvh
+        chunks.push(chunk);
+        drop(order);
+        self.refs = refs;
+        // The meshes whose vertices will live in the groups alone give up their indices now
+        let mut shed = vec![false; self.meshes.len()];
+        for ((m, shed), in_refs) in self.meshes.iter_mut().zip(&mut shed).zip(mesh_in_refs) {
+            let plain = m.mesh.n.is_none() && m.mesh.s.is_none() && m.mesh.uv.is_none();
+            if let Some(mesh) = Arc::get_mut(&mut m.mesh).filter(|_| plain && !in_refs) {
+                mesh.indices = Vec::new();
+                *shed = true;
+            }
+        }
+        let mut entries = chunks.into_iter().flatten();
+        let mut groups = Vec::with_capacity(n_groups);
+        for node in nodes.iter_mut().filter(|n| n.all_triangles) {
+            node.offset = groups.len() as u32;
+            let mut left = node.n_prims as usize;
+            while left > 0 {
+                let lanes = left.min(4);
+                left -= lanes;
+                let mut tris = [[Vec3::ZERO; 3]; 4];
+                let mut ids = [0; 4];
+                for (tri, id) in tris.iter_mut().zip(&mut ids).take(lanes) {
+                    let [prim, a, b, c] = entries.next().expect("one entry per grouped triangle");
+                    *id = prim;
+                    *tri = match self.mesh_index(prim) {
+                        Some(m) => [a, b, c].map(|i| self.meshes[m].mesh.p[i as usize]),
+                        None => self.prim(prim).groupable_vertices().expect("checked above"),
+                    };
+                }
+                groups.push(TriGroup::new(&tris[..lanes], &ids[..lanes]));
+            }
+        }
+        self.groups = groups;
+        for (m, _) in self.meshes.iter_mut().zip(shed).filter(|(_, shed)| *shed) {
+            if let Some(mesh) = Arc::get_mut(&mut m.mesh) {
+                mesh.p = Vec::new();
+            }
+        }
     }
 
     /// The primitive with id `id`.
@@ -282,6 +357,11 @@ impl Bvh {
         self.mesh_first.partition_point(|&first| first <= id) - 1
     }
 
+    /// The mesh holding primitive `id`, if it is a mesh triangle.
+    fn mesh_index(&self, id: u32) -> Option<usize> {
+        (id as usize >= self.primitives.len()).then(|| self.mesh_of(id))
+    }
+
     /// The area light of primitive `id`, as an index into the scene's lights.
     #[must_use]
     pub fn area_light(&self, id: u32) -> Option<u32> {
@@ -306,36 +386,40 @@ impl Bvh {
     /// [`Bvh::intersect`]; with `lean`, the interaction of a triangle hit leaves out what no
     /// material reads ([`Shape::interaction_lean`]).
     pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
-        let mut best: Option<(u32, Hit)> = None;
+        let mut best: Option<(u32, Hit, Option<GroupLane>)> = None;
         let tri_ray = WatertightRay::new(ray);
         self.traverse(ray, |first, count, all_triangles, ray| {
             if all_triangles {
                 for (k, group) in self.leaf_groups(first, count).iter().enumerate() {
                     let lanes = (count - 4 * k as u32).min(4);
-                    if let Some((prim, t, b)) = group.closest(lanes, &tri_ray, &mut ray.t_max) {
-                        let data = b;
-                        best = Some((
-                            prim,
-                            Hit {
-                                t,
-                                data,
-                                extra: 0.0,
-                            },
-                        ));
+                    if let Some((lane, t, data)) = group.closest(lanes, &tri_ray, &mut ray.t_max) {
+                        let hit = Hit {
+                            t,
+                            data,
+                            extra: 0.0,
+                        };
+                        best = Some((group.prim[lane], hit, Some((first as usize + k, lane))));
                     }
                 }
             } else {
                 for &id in &self.refs[first as usize..][..count as usize] {
                     if let Some(hit) = self.prim(id).intersect_hit(ray) {
                         ray.t_max = hit.t;
-                        best = Some((id, hit));
+                        best = Some((id, hit, None));
                     }
                 }
             }
             false
         });
-        let (prim, hit) = best?;
-        let mut si = self.prim(prim).interaction(ray, &hit, lean);
+        let (prim, hit, in_group) = best?;
+        let mut si = match in_group {
+            // Shaded from the group's copy of the vertices (the mesh may have none left)
+            Some((group, lane)) => {
+                let p = self.groups[group].vertices(lane);
+                self.prim(prim).grouped_interaction(p, ray, &hit, lean)
+            }
+            None => self.prim(prim).interaction(ray, &hit, lean),
+        };
         si.prim = prim;
         Some(si)
     }

@@ -173,6 +173,82 @@ fn whole_meshes_match_triangles_one_by_one() {
     }
 }
 
+/// A random triangle soup as a mesh (no other shapes), optionally with uvs, reverse
+/// orientation and one zero-area triangle.
+fn soup_mesh(seed: u64, n: usize, uv: bool, reverse: bool, degenerate: bool) -> TriangleMesh {
+    let mut rng = Rng::new(seed);
+    let mut p = Vec::new();
+    for _ in 0..n {
+        let c = rng.v3(-3.0, 3.0);
+        let s = rng.log_range(0.01, 1.0);
+        for _ in 0..3 {
+            p.push(c + rng.v3(-s, s));
+        }
+    }
+    if degenerate {
+        p[1] = p[0];
+    }
+    let uv = uv.then(|| {
+        (0..p.len())
+            .map(|_| glam::Vec2::new(rng.f(), rng.f()))
+            .collect()
+    });
+    let idx = (0..3 * n as u32).collect();
+    TriangleMesh::new(&Transform::IDENTITY, reverse, idx, p, None, None, uv)
+}
+
+/// A whole mesh without per-vertex data that the BVH alone holds gives up its vertex arrays
+/// (the BVH's copy serves its hits), and every hit's interaction is still exactly that of
+/// the triangle's own; a mesh with uvs, a shared mesh and a mesh with a triangle the groups
+/// cannot hold keep theirs.
+#[test]
+fn meshes_held_only_by_the_bvh_give_up_their_vertices() {
+    let cases = [
+        // (uv, reverse, degenerate, shared, expect shed)
+        (false, false, false, false, true),
+        (false, true, false, false, true),
+        (true, false, false, false, false),
+        (false, false, false, true, false),
+        (false, false, true, false, false),
+    ];
+    for (seed, &(uv, reverse, degenerate, shared, shed)) in cases.iter().enumerate() {
+        let n = 300;
+        let reference = Arc::new(soup_mesh(seed as u64, n, uv, reverse, degenerate));
+        let mesh = Arc::new(soup_mesh(seed as u64, n, uv, reverse, degenerate));
+        let keep = shared.then(|| mesh.clone());
+        let meshes = vec![MeshPrimitive { mesh, material: 2 }];
+        let bvh = Bvh::build_with_meshes(Vec::new(), meshes, 4);
+        drop(keep);
+        let left = &bvh.meshes[0].mesh;
+        assert_eq!(left.p.is_empty(), shed, "case {seed}");
+        assert_eq!(left.indices.is_empty(), shed, "case {seed}");
+        let mut rng = Rng::new(seed as u64 + 100);
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let o = rng.v3(-6.0, 6.0);
+            let ray = Ray::new(o, rng.v3(-3.0, 3.0) - o);
+            let mut r = ray;
+            let Some(si) = bvh.intersect(&mut r) else {
+                continue;
+            };
+            hits += 1;
+            let t = Triangle {
+                mesh: reference.clone(),
+                index: si.prim,
+            };
+            let hit = t
+                .intersect_hit(&ray)
+                .expect("the triangle hit is a hit of its own");
+            assert_eq!(hit.t, r.t_max);
+            let mut expected = t.interaction(&ray, &hit);
+            expected.prim = si.prim;
+            assert_eq!(si, expected, "case {seed}");
+            assert_eq!(bvh.material(si.prim), 2);
+        }
+        assert!(hits > 200, "case {seed}: only {hits} hits");
+    }
+}
+
 #[test]
 fn empty_bvh() {
     let bvh = Bvh::build(Vec::new(), 4);

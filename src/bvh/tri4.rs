@@ -37,12 +37,12 @@ impl TriGroup {
     }
 
     /// The vertices of `lane`.
-    fn vertices(&self, lane: usize) -> [Vec3; 3] {
+    pub(super) fn vertices(&self, lane: usize) -> [Vec3; 3] {
         self.v
             .map(|vertex| Vec3::new(vertex[0][lane], vertex[1][lane], vertex[2][lane]))
     }
 
-    /// The closest hit among the first `n` lanes before `*t_max`, as (primitive, t,
+    /// The closest hit among the first `n` lanes before `*t_max`, as (lane, t,
     /// barycentrics); shortens `*t_max` to it.
     #[inline(always)]
     pub(super) fn closest(
@@ -50,13 +50,13 @@ impl TriGroup {
         n: u32,
         r: &WatertightRay,
         t_max: &mut f32,
-    ) -> Option<(u32, f32, Vec3)> {
+    ) -> Option<(usize, f32, Vec3)> {
         let mut best = None;
         let Some(h) = test_lanes(self, r, *t_max, lanes(n)) else {
             for lane in 0..n as usize {
                 if let Some((t, b)) = intersect_watertight_with(self.vertices(lane), r, *t_max) {
                     *t_max = t;
-                    best = Some((self.prim[lane], t, b));
+                    best = Some((lane, t, b));
                 }
             }
             return best;
@@ -76,7 +76,7 @@ impl TriGroup {
             let t = t_scaled * inv_det;
             *t_max = t;
             let b = Vec3::new(h.e0[i] * inv_det, h.e1[i] * inv_det, h.e2[i] * inv_det);
-            best = Some((self.prim[i], t, b));
+            best = Some((i, t, b));
         }
         best
     }

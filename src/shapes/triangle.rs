@@ -202,142 +202,26 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         let mesh = &*self.mesh;
         let v = mesh.vertex_indices(self.index);
         let p = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
-        let [b0, b1, b2] = hit.data.to_array();
+        interaction_at(mesh, p, v, ray, hit, lean)
+    }
 
-        // Compute triangle partial derivatives
-        let (dpdu, dpdv) = if lean && mesh.uv.is_none() {
-            default_uv_partial_derivatives(p)
+    /// [`Triangle::interaction`] (or with `lean`, [`Triangle::interaction_lean`]) given the
+    /// triangle's vertices `p`: the mesh's vertex arrays are read only for its per-vertex
+    /// normals, tangents and uvs, so a mesh without those may have given them up.
+    pub(crate) fn interaction_with_vertices(
+        &self,
+        p: [Vec3; 3],
+        ray: &Ray,
+        hit: &Hit,
+        lean: bool,
+    ) -> SurfaceInteraction {
+        let mesh = &*self.mesh;
+        let v = if mesh.n.is_none() && mesh.s.is_none() && mesh.uv.is_none() {
+            [0; 3]
         } else {
-            partial_derivatives(p, vertex_uvs(mesh, v))
-        }
-        .unwrap_or((Vec3::X, Vec3::Y));
-
-        // Compute error bounds for triangle intersection
-        let p_abs_sum = (b0 * p[0]).abs() + (b1 * p[1]).abs() + (b2 * p[2]).abs();
-        let p_error = gamma(7) * p_abs_sum;
-
-        // Interpolate hit point
-        let p_hit = b0 * p[0] + b1 * p[1] + b2 * p[2];
-
-        // The triangle's own normal, which overrides the constructor's dpdu x dpdv
-        let nn = (p[0] - p[2]).cross(p[1] - p[2]);
-        let mut si = if lean && nn.length_squared() > 0.0 {
-            let n = nn.normalize();
-            SurfaceInteraction {
-                it: Interaction {
-                    p: p_hit,
-                    p_error,
-                    n,
-                    wo: (-ray.d).normalize_or_zero(),
-                    time: ray.time,
-                },
-                uv: Vec2::ZERO,
-                dpdu,
-                dpdv,
-                dndu: Vec3::ZERO,
-                dndv: Vec3::ZERO,
-                shading: Shading {
-                    n,
-                    dpdu,
-                    dpdv,
-                    dndu: Vec3::ZERO,
-                    dndv: Vec3::ZERO,
-                },
-                prim: 0,
-            }
-        } else {
-            // Interpolate (u,v) parametric coordinates and fill in the interaction
-            let uv = vertex_uvs(mesh, v);
-            let uv_hit = b0 * uv[0] + b1 * uv[1] + b2 * uv[2];
-            let mut si = SurfaceInteraction::new(
-                p_hit,
-                p_error,
-                uv_hit,
-                -ray.d,
-                dpdu,
-                dpdv,
-                Vec3::ZERO,
-                Vec3::ZERO,
-                ray.time,
-                false,
-            );
-            // Override surface normal for the triangle
-            let n = if nn.length_squared() > 0.0 {
-                nn.normalize()
-            } else {
-                si.it.n
-            };
-            si.it.n = n;
-            si.shading.n = n;
-            si
+            mesh.vertex_indices(self.index)
         };
-        let n = si.it.n;
-
-        if mesh.n.is_some() || mesh.s.is_some() {
-            // Initialize triangle shading geometry: shading normal ns
-            let ns = match &mesh.n {
-                Some(mn) => {
-                    let ns = b0 * mn[v[0]] + b1 * mn[v[1]] + b2 * mn[v[2]];
-                    if ns.length_squared() > 0.0 {
-                        ns.normalize()
-                    } else {
-                        n
-                    }
-                }
-                None => n,
-            };
-            // Shading tangent ss
-            let mut ss = match &mesh.s {
-                Some(ms) => {
-                    let ss = b0 * ms[v[0]] + b1 * ms[v[1]] + b2 * ms[v[2]];
-                    if ss.length_squared() > 0.0 {
-                        ss.normalize()
-                    } else {
-                        si.dpdu.normalize()
-                    }
-                }
-                None => si.dpdu.normalize(),
-            };
-            // Shading bitangent ts, and ss adjusted to be orthogonal to it
-            let mut ts = ss.cross(ns);
-            if ts.length_squared() > 0.0 {
-                ts = ts.normalize();
-                ss = ts.cross(ns);
-            } else {
-                (ss, ts) = coordinate_system(ns);
-            }
-            // dndu and dndv from the vertex normals
-            let (dndu, dndv) = match &mesh.n {
-                Some(mn) if !lean => {
-                    let uv = vertex_uvs(mesh, v);
-                    let duv02 = uv[0] - uv[2];
-                    let duv12 = uv[1] - uv[2];
-                    let dn1 = mn[v[0]] - mn[v[2]];
-                    let dn2 = mn[v[1]] - mn[v[2]];
-                    let determinant = duv02.x * duv12.y - duv02.y * duv12.x;
-                    if determinant.abs() < 1e-8 {
-                        (Vec3::ZERO, Vec3::ZERO)
-                    } else {
-                        let inv_det = 1.0 / determinant;
-                        (
-                            (duv12.y * dn1 - duv02.y * dn2) * inv_det,
-                            (-duv12.x * dn1 + duv02.x * dn2) * inv_det,
-                        )
-                    }
-                }
-                _ => (Vec3::ZERO, Vec3::ZERO),
-            };
-            si.set_shading_geometry(ss, ts, dndu, dndv, true);
-        }
-
-        // Ensure correct orientation of the geometric normal
-        if mesh.n.is_some() {
-            si.it.n = face_forward(si.it.n, si.shading.n);
-        } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
-            si.it.n = -si.it.n;
-            si.shading.n = -si.shading.n;
-        }
-        si
+        interaction_at(mesh, p, v, ray, hit, lean)
     }
 
     /// pbrt-v3's `Triangle::Sample(u, &pdf)`.
@@ -516,4 +400,153 @@ pub(crate) fn intersect_watertight_with(
         return None;
     }
     Some((t, Vec3::new(b0, b1, b2)))
+}
+
+/// The interaction at a hit of the triangle with vertices `p`, which are those of vertex
+/// indices `v` of `mesh` (read only for the mesh's per-vertex normals, tangents and uvs).
+#[inline(always)]
+fn interaction_at(
+    mesh: &TriangleMesh,
+    p: [Vec3; 3],
+    v: [usize; 3],
+    ray: &Ray,
+    hit: &Hit,
+    lean: bool,
+) -> SurfaceInteraction {
+    let [b0, b1, b2] = hit.data.to_array();
+
+    // Compute triangle partial derivatives
+    let (dpdu, dpdv) = if lean && mesh.uv.is_none() {
+        default_uv_partial_derivatives(p)
+    } else {
+        partial_derivatives(p, vertex_uvs(mesh, v))
+    }
+    .unwrap_or((Vec3::X, Vec3::Y));
+
+    // Compute error bounds for triangle intersection
+    let p_abs_sum = (b0 * p[0]).abs() + (b1 * p[1]).abs() + (b2 * p[2]).abs();
+    let p_error = gamma(7) * p_abs_sum;
+
+    // Interpolate hit point
+    let p_hit = b0 * p[0] + b1 * p[1] + b2 * p[2];
+
+    // The triangle's own normal, which overrides the constructor's dpdu x dpdv
+    let nn = (p[0] - p[2]).cross(p[1] - p[2]);
+    let mut si = if lean && nn.length_squared() > 0.0 {
+        let n = nn.normalize();
+        SurfaceInteraction {
+            it: Interaction {
+                p: p_hit,
+                p_error,
+                n,
+                wo: (-ray.d).normalize_or_zero(),
+                time: ray.time,
+            },
+            uv: Vec2::ZERO,
+            dpdu,
+            dpdv,
+            dndu: Vec3::ZERO,
+            dndv: Vec3::ZERO,
+            shading: Shading {
+                n,
+                dpdu,
+                dpdv,
+                dndu: Vec3::ZERO,
+                dndv: Vec3::ZERO,
+            },
+            prim: 0,
+        }
+    } else {
+        // Interpolate (u,v) parametric coordinates and fill in the interaction
+        let uv = vertex_uvs(mesh, v);
+        let uv_hit = b0 * uv[0] + b1 * uv[1] + b2 * uv[2];
+        let mut si = SurfaceInteraction::new(
+            p_hit,
+            p_error,
+            uv_hit,
+            -ray.d,
+            dpdu,
+            dpdv,
+            Vec3::ZERO,
+            Vec3::ZERO,
+            ray.time,
+            false,
+        );
+        // Override surface normal for the triangle
+        let n = if nn.length_squared() > 0.0 {
+            nn.normalize()
+        } else {
+            si.it.n
+        };
+        si.it.n = n;
+        si.shading.n = n;
+        si
+    };
+    let n = si.it.n;
+
+    if mesh.n.is_some() || mesh.s.is_some() {
+        // Initialize triangle shading geometry: shading normal ns
+        let ns = match &mesh.n {
+            Some(mn) => {
+                let ns = b0 * mn[v[0]] + b1 * mn[v[1]] + b2 * mn[v[2]];
+                if ns.length_squared() > 0.0 {
+                    ns.normalize()
+                } else {
+                    n
+                }
+            }
+            None => n,
+        };
+        // Shading tangent ss
+        let mut ss = match &mesh.s {
+            Some(ms) => {
+                let ss = b0 * ms[v[0]] + b1 * ms[v[1]] + b2 * ms[v[2]];
+                if ss.length_squared() > 0.0 {
+                    ss.normalize()
+                } else {
+                    si.dpdu.normalize()
+                }
+            }
+            None => si.dpdu.normalize(),
+        };
+        // Shading bitangent ts, and ss adjusted to be orthogonal to it
+        let mut ts = ss.cross(ns);
+        if ts.length_squared() > 0.0 {
+            ts = ts.normalize();
+            ss = ts.cross(ns);
+        } else {
+            (ss, ts) = coordinate_system(ns);
+        }
+        // dndu and dndv from the vertex normals
+        let (dndu, dndv) = match &mesh.n {
+            Some(mn) if !lean => {
+                let uv = vertex_uvs(mesh, v);
+                let duv02 = uv[0] - uv[2];
+                let duv12 = uv[1] - uv[2];
+                let dn1 = mn[v[0]] - mn[v[2]];
+                let dn2 = mn[v[1]] - mn[v[2]];
+                let determinant = duv02.x * duv12.y - duv02.y * duv12.x;
+                if determinant.abs() < 1e-8 {
+                    (Vec3::ZERO, Vec3::ZERO)
+                } else {
+                    let inv_det = 1.0 / determinant;
+                    (
+                        (duv12.y * dn1 - duv02.y * dn2) * inv_det,
+                        (-duv12.x * dn1 + duv02.x * dn2) * inv_det,
+                    )
+                }
+            }
+            _ => (Vec3::ZERO, Vec3::ZERO),
+        };
+        si.set_shading_geometry(ss, ts, dndu, dndv, true);
+    }
+
+    // Ensure correct orientation of the geometric normal
+    if mesh.n.is_some() {
+        si.it.n = face_forward(si.it.n, si.shading.n);
+    } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
+        si.it.n = -si.it.n;
+        si.shading.n = -si.shading.n;
+    }
+    si
 }
