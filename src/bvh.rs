@@ -1,13 +1,16 @@
 //! pbrt-v3's bounding volume hierarchy (`Accelerator "bvh" "integer maxnodeprims" [4]`,
 //! `accelerators/bvh.cpp`): a surface-area-heuristic build over 12 buckets, flattened into a
-//! depth-first array of 32-byte nodes, and closest-hit / any-hit traversal that visits the
-//! near child first.
+//! depth-first array of 32-byte nodes, which is then turned into nodes of four children
+//! ([`wide`]) for closest-hit traversal that visits the leaves pbrt-v3 visits, near child
+//! first, in its order, and any-hit traversal that stops at the first hit.
 //!
 //! The build is deterministic: large subtrees are built in parallel with rayon, but every
 //! split depends only on the input, so the tree is the same whatever the thread count.
 
 mod tri4;
+mod wide;
 
+use std::mem::MaybeUninit;
 use std::sync::Arc;
 
 use glam::Vec3;
@@ -16,6 +19,7 @@ use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
 use crate::shapes::{Hit, Shape, Triangle, TriangleMesh, WatertightRay};
 use tri4::TriGroup;
+use wide::{Child, RayBoxes, WideNode};
 
 /// No material (pbrt-v3's `""`/`"none"`/`"interface"` material: the surface only bounds media).
 pub const NO_MATERIAL: u32 = u32::MAX;
@@ -157,7 +161,14 @@ pub struct Bvh {
     mesh_first: Vec<u32>,
     /// The primitive ids of the leaves that are not `all_triangles`, leaf by leaf.
     refs: Vec<u32>,
-    nodes: Vec<LinearNode>,
+    /// Bounds of everything, and the root: a leaf, or the first of [`Bvh::nodes`].
+    bounds: Bounds3,
+    root: Option<Child>,
+    /// The interior nodes, four children each, depth-first (see [`wide`]).
+    nodes: Vec<WideNode>,
+    /// The binary tree the wide one was made from, to check the traversal against.
+    #[cfg(test)]
+    binary: Vec<LinearNode>,
     /// The triangles of the `all_triangles` leaves, four to a group: such leaves are tested
     /// without going through the shapes and their meshes.
     groups: Vec<TriGroup>,
@@ -233,7 +244,16 @@ impl Bvh {
         close_gaps(sparse, 0, &mut nodes);
         drop(room);
         bvh.fill_leaves(&mut nodes, order);
-        bvh.nodes = nodes;
+        bvh.nodes = Vec::with_capacity(nodes.len() / 3);
+        bvh.root = Some(wide::wide_nodes(&nodes, 0, &mut bvh.nodes));
+        bvh.bounds = Bounds3 {
+            min: Vec3::from(nodes[0].min),
+            max: Vec3::from(nodes[0].max),
+        };
+        #[cfg(test)]
+        {
+            bvh.binary = nodes;
+        }
         bvh
     }
 
@@ -371,10 +391,11 @@ impl Bvh {
     /// Bounds of everything in the hierarchy (empty when it has no primitives).
     #[must_use]
     pub fn world_bound(&self) -> Bounds3 {
-        self.nodes.first().map_or(Bounds3::EMPTY, |n| Bounds3 {
-            min: Vec3::from(n.min),
-            max: Vec3::from(n.max),
-        })
+        if self.root.is_some() {
+            self.bounds
+        } else {
+            Bounds3::EMPTY
+        }
     }
 
     /// Closest hit; on a hit `ray.t_max` becomes its distance and `SurfaceInteraction::prim`
@@ -388,7 +409,7 @@ impl Bvh {
     pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit, Option<GroupLane>)> = None;
         let tri_ray = WatertightRay::new(ray);
-        self.traverse(ray, |first, count, all_triangles, ray| {
+        self.traverse::<true>(ray, |first, count, all_triangles, ray| {
             if all_triangles {
                 for (k, group) in self.leaf_groups(first, count).iter().enumerate() {
                     let lanes = (count - 4 * k as u32).min(4);
@@ -430,7 +451,7 @@ impl Bvh {
         let mut ray = *ray;
         let mut any = false;
         let tri_ray = WatertightRay::new(&ray);
-        self.traverse(&mut ray, |first, count, all_triangles, ray| {
+        self.traverse::<false>(&mut ray, |first, count, all_triangles, ray| {
             any = if all_triangles {
                 self.leaf_groups(first, count)
                     .iter()
@@ -457,60 +478,99 @@ impl Bvh {
     /// of the groups from `first`) of every leaf the ray's `[0, t_max)` overlaps, near
     /// child first, and must test them in that order; it may shorten `ray.t_max` and returns
     /// `true` to stop.
+    ///
+    /// Without `ORDERED` the children of a node are visited in any order: for any-hit
+    /// queries, whose answer does not depend on it.
     #[inline(always)]
-    fn traverse(&self, ray: &mut Ray, mut visit: impl FnMut(u32, u32, bool, &mut Ray) -> bool) {
-        if self.nodes.is_empty() {
+    fn traverse<const ORDERED: bool>(
+        &self,
+        ray: &mut Ray,
+        mut visit: impl FnMut(u32, u32, bool, &mut Ray) -> bool,
+    ) {
+        let Some(root) = self.root else {
+            return;
+        };
+        let boxes = RayBoxes::new(ray);
+        if !box_hit(&self.bounds, ray, boxes.inv_dir3, boxes.neg) {
             return;
         }
-        let inv_dir = Vec3::ONE / ray.d;
-        let dir_is_neg = [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0];
         // Follow ray through BVH nodes to find primitive intersections
-        let mut stack = [0u32; STACK_SIZE];
+        // Left uninitialized (clearing it would cost more than a short traversal); only
+        // entries below `to_visit`, each written by a push, are read
+        let mut stack = [MaybeUninit::<Pending>::uninit(); 3 * STACK_SIZE / 2];
         let mut to_visit = 0usize;
-        let mut current = 0usize;
+        let mut current = root;
         loop {
-            let node = &self.nodes[current];
             #[cfg(test)]
             NODE_VISITS.with(|c| c.set(c.get() + 1));
-            if box_hit(node, ray, inv_dir, dir_is_neg) {
-                if node.n_prims > 0 {
-                    // Intersect ray with primitives in leaf BVH node
-                    if visit(node.offset, node.n_prims as u32, node.all_triangles, ray) {
-                        return;
-                    }
-                    if to_visit == 0 {
-                        break;
-                    }
-                    to_visit -= 1;
-                    current = stack[to_visit] as usize;
-                } else {
-                    // Put far BVH node on the stack, advance to near node
-                    if dir_is_neg[node.axis as usize] {
-                        stack[to_visit] = current as u32 + 1;
-                        current = node.offset as usize;
-                    } else {
-                        stack[to_visit] = node.offset;
-                        current += 1;
-                    }
-                    to_visit += 1;
+            if current.n_prims > 0 {
+                // Intersect ray with primitives in leaf BVH node
+                let count = u32::from(current.n_prims);
+                if visit(current.offset, count, current.all_triangles, ray) {
+                    return;
                 }
             } else {
+                let node = &self.nodes[current.offset as usize];
+                let (hits, t_enter) = node.hit(&boxes, ray.t_max);
+                if hits != 0 {
+                    // Advance to the first child hit in pbrt-v3's order; put the others on
+                    // the stack, the next one on top
+                    let mut next = [0usize; 4];
+                    let mut n = 0;
+                    if ORDERED {
+                        for slot in node.order(boxes.neg) {
+                            next[n] = slot;
+                            n += (hits >> slot) as usize & 1;
+                        }
+                    } else {
+                        let mut bits = hits;
+                        while bits != 0 {
+                            next[n] = bits.trailing_zeros() as usize;
+                            bits &= bits - 1;
+                            n += 1;
+                        }
+                    }
+                    for &slot in next[1..n].iter().rev() {
+                        stack[to_visit] = MaybeUninit::new(Pending {
+                            child: node.child(slot),
+                            t_enter: t_enter[slot],
+                        });
+                        to_visit += 1;
+                    }
+                    current = node.child(next[0]);
+                    continue;
+                }
+            }
+            // Take the next child off the stack that the ray still enters before t_max
+            loop {
                 if to_visit == 0 {
-                    break;
+                    return;
                 }
                 to_visit -= 1;
-                current = stack[to_visit] as usize;
+                // SAFETY: every entry below the stack top was written by a push
+                let pending = unsafe { stack[to_visit].assume_init() };
+                if pending.t_enter < ray.t_max {
+                    current = pending.child;
+                    break;
+                }
             }
         }
     }
 }
 
+/// A child waiting on the traversal stack, with the distance at which the ray enters it.
+#[derive(Clone, Copy, Default)]
+struct Pending {
+    child: Child,
+    t_enter: f32,
+}
+
 /// pbrt-v3's `Bounds3::IntersectP(ray, invDir, dirIsNeg)`, with the far distances widened by
 /// `1 + 2 gamma(3)` so rounding never culls a box the ray touches.
 #[inline(always)]
-fn box_hit(node: &LinearNode, ray: &Ray, inv_dir: Vec3, neg: [bool; 3]) -> bool {
+fn box_hit(b: &Bounds3, ray: &Ray, inv_dir: Vec3, neg: [bool; 3]) -> bool {
     let widen = 1.0 + 2.0 * gamma(3);
-    let (lo, hi) = (&node.min, &node.max);
+    let (lo, hi) = (b.min.to_array(), b.max.to_array());
     let pick = |axis: usize, far: bool| {
         if neg[axis] ^ far {
             hi[axis]
@@ -771,22 +831,22 @@ fn partition(info: &mut [PrimInfo], pred: impl Fn(&PrimInfo) -> bool) -> usize {
 mod tests {
     use super::*;
 
-    /// (max depth, leaves, max leaf size) of the flattened tree.
+    /// (max depth, leaves, max leaf size) of the tree, depth counted in wide nodes.
     pub(super) fn stats(bvh: &Bvh) -> (usize, usize, usize) {
-        fn walk(nodes: &[LinearNode], i: usize, depth: usize, acc: &mut (usize, usize, usize)) {
-            let n = &nodes[i];
+        fn walk(bvh: &Bvh, c: Child, depth: usize, acc: &mut (usize, usize, usize)) {
             acc.0 = acc.0.max(depth);
-            if n.n_prims > 0 {
+            if c.n_prims > 0 {
                 acc.1 += 1;
-                acc.2 = acc.2.max(n.n_prims as usize);
+                acc.2 = acc.2.max(usize::from(c.n_prims));
             } else {
-                walk(nodes, i + 1, depth + 1, acc);
-                walk(nodes, n.offset as usize, depth + 1, acc);
+                for (child, _) in bvh.nodes[c.offset as usize].children() {
+                    walk(bvh, child, depth + 1, acc);
+                }
             }
         }
         let mut acc = (0, 0, 0);
-        if !bvh.nodes.is_empty() {
-            walk(&bvh.nodes, 0, 0, &mut acc);
+        if let Some(root) = bvh.root {
+            walk(bvh, root, 0, &mut acc);
         }
         acc
     }
@@ -829,42 +889,162 @@ mod tests {
             .collect();
         let bvh = Bvh::build(prims, 4);
         // Walk the tree: every node once, leaves covering the triangle groups in order and
-        // the primitives 0..count once each, each primitive inside its leaf's box
+        // the primitives 0..count once each, each primitive inside its leaf's box, each
+        // child's box inside its node's
         let mut seen = vec![false; bvh.nodes.len()];
         let mut prim_seen = vec![false; count];
         let mut next_group = 0;
-        let mut stack = vec![0usize];
-        while let Some(i) = stack.pop() {
-            let again = std::mem::replace(&mut seen[i], true);
-            assert!(!again, "node {i} reached twice");
-            let node = &bvh.nodes[i];
-            if node.n_prims > 0 {
-                assert!(node.all_triangles);
-                assert_eq!(node.offset as usize, next_group);
-                next_group += (node.n_prims as usize).div_ceil(4);
-                let leaf = Bounds3 {
-                    min: Vec3::from(node.min),
-                    max: Vec3::from(node.max),
-                };
+        let mut stack = vec![(bvh.root.expect("a root"), bvh.world_bound())];
+        while let Some((c, bounds)) = stack.pop() {
+            if c.n_prims > 0 {
+                assert!(c.all_triangles);
+                assert_eq!(c.offset as usize, next_group);
+                next_group += usize::from(c.n_prims).div_ceil(4);
                 let ids = bvh
-                    .leaf_groups(node.offset, node.n_prims as u32)
+                    .leaf_groups(c.offset, u32::from(c.n_prims))
                     .iter()
                     .flat_map(|g| g.prim)
-                    .take(node.n_prims as usize);
+                    .take(usize::from(c.n_prims));
                 for id in ids {
                     assert!(!std::mem::replace(&mut prim_seen[id as usize], true));
                     let b = bvh.prim(id).world_bound();
-                    assert_eq!(leaf.union(&b), leaf);
+                    assert_eq!(bounds.union(&b), bounds);
                 }
             } else {
-                assert!(node.offset as usize > i + 1);
-                stack.push(node.offset as usize);
-                stack.push(i + 1);
+                let i = c.offset as usize;
+                assert!(
+                    !std::mem::replace(&mut seen[i], true),
+                    "node {i} reached twice"
+                );
+                let children = bvh.nodes[i].children();
+                assert!(children.len() >= 2);
+                for (child, b) in children.into_iter().rev() {
+                    assert_eq!(bounds.union(&b), bounds);
+                    stack.push((child, b));
+                }
             }
         }
         assert!(prim_seen.iter().all(|&s| s), "primitives in no leaf");
         assert_eq!(next_group, bvh.groups.len());
         assert!(seen.iter().all(|&s| s), "unreachable nodes");
+    }
+
+    /// pbrt-v3's traversal of the binary tree, node by node, calling `visit` like
+    /// [`Bvh::traverse`].
+    fn binary_traverse(bvh: &Bvh, ray: &mut Ray, mut visit: impl FnMut(u32, u32, &mut Ray)) {
+        let nodes = &bvh.binary;
+        if nodes.is_empty() {
+            return;
+        }
+        let inv_dir = Vec3::ONE / ray.d;
+        let neg = [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0];
+        let (mut stack, mut current) = (Vec::new(), 0usize);
+        loop {
+            let node = &nodes[current];
+            let b = Bounds3 {
+                min: Vec3::from(node.min),
+                max: Vec3::from(node.max),
+            };
+            if box_hit(&b, ray, inv_dir, neg) {
+                if node.n_prims > 0 {
+                    visit(node.offset, u32::from(node.n_prims), ray);
+                } else if neg[node.axis as usize] {
+                    stack.push(current + 1);
+                    current = node.offset as usize;
+                    continue;
+                } else {
+                    stack.push(node.offset as usize);
+                    current += 1;
+                    continue;
+                }
+            }
+            match stack.pop() {
+                Some(next) => current = next,
+                None => return,
+            }
+        }
+    }
+
+    /// The wide traversal visits exactly the leaves pbrt-v3's binary traversal visits, in
+    /// the same order, while closest hits shorten the ray; rays include axis-aligned ones
+    /// (infinite inverse directions) and ones starting on box planes.
+    #[test]
+    fn wide_traversal_visits_the_leaves_pbrt_v3_visits() {
+        use crate::shapes::{Triangle, TriangleMesh};
+        let mut rng = crate::rng::Rng::with_sequence(7);
+        let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.uniform_f32();
+        let mut p = Vec::new();
+        for i in 0..3000 {
+            let c = Vec3::new(f(-4.0, 4.0), f(-4.0, 4.0), f(-4.0, 4.0)).round();
+            if i % 10 == 0 {
+                // Box planes on integer coordinates, where rounded ray origins lie
+                p.extend([c, c + Vec3::X, c + Vec3::Y]);
+                continue;
+            }
+            let s = f(0.05, 0.6);
+            for _ in 0..3 {
+                p.push(c + Vec3::new(f(-s, s), f(-s, s), f(-s, s)));
+            }
+        }
+        let idx = (0..p.len() as u32).collect();
+        let mesh = Arc::new(TriangleMesh::new(
+            &crate::geometry::Transform::IDENTITY,
+            false,
+            idx,
+            p,
+            None,
+            None,
+            None,
+        ));
+        let prims = (0..mesh.triangle_count() as u32)
+            .map(|index| Primitive {
+                shape: Shape::Triangle(Triangle {
+                    mesh: mesh.clone(),
+                    index,
+                }),
+                material: super::NO_MATERIAL,
+                area_light: None,
+            })
+            .collect();
+        let bvh = Bvh::build(prims, 4);
+        let mut compared = 0;
+        for k in 0..3000 {
+            let o = Vec3::new(f(-6.0, 6.0), f(-6.0, 6.0), f(-6.0, 6.0));
+            let o = if k % 4 == 0 { o.round() } else { o };
+            let d = if k % 3 == 0 {
+                let mut d = Vec3::ZERO;
+                d[k % 9 / 3] = if k % 2 == 0 { 1.0 } else { -1.0 };
+                d
+            } else {
+                Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0))
+            };
+            let ray = Ray::new(o, d);
+            // Shorten t_max at each leaf as a closest-hit search would
+            let shorten = |first: u32, count: u32, r: &mut Ray, seen: &mut Vec<(u32, u32)>| {
+                seen.push((first, count));
+                for g in bvh.leaf_groups(first, count) {
+                    for lane in 0..4 {
+                        let t = WatertightRay::new(r);
+                        if let Some((t, _)) =
+                            crate::shapes::intersect_watertight_with(g.vertices(lane), &t, r.t_max)
+                        {
+                            r.t_max = t;
+                        }
+                    }
+                }
+            };
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let (mut ra, mut rb) = (ray, ray);
+            binary_traverse(&bvh, &mut ra, |f, c, r| shorten(f, c, r, &mut a));
+            bvh.traverse::<true>(&mut rb, |f, c, _, r| {
+                shorten(f, c, r, &mut b);
+                false
+            });
+            assert_eq!(a, b, "ray {k}");
+            assert_eq!(ra.t_max, rb.t_max);
+            compared += a.len();
+        }
+        assert!(compared > 3000, "only {compared} leaf visits");
     }
 
     #[test]
@@ -902,7 +1082,7 @@ mod tests {
         let bvh = Bvh::build(prims, 4);
         let (depth, leaves, max_leaf) = stats(&bvh);
         eprintln!(
-            "depth {depth} leaves {leaves} max leaf {max_leaf} nodes {} groups {}",
+            "depth {depth} leaves {leaves} max leaf {max_leaf} wide nodes {} groups {}",
             bvh.nodes.len(),
             bvh.groups.len()
         );
@@ -911,7 +1091,7 @@ mod tests {
         // Count node visits for a ray straight down
         let mut visits = 0;
         let mut ray = Ray::new(Vec3::new(50.2, 70.2, 1.0), -Vec3::Z);
-        bvh.traverse(&mut ray, |_, count, _, _| {
+        bvh.traverse::<true>(&mut ray, |_, count, _, _| {
             visits += count;
             false
         });
@@ -973,7 +1153,7 @@ mod tests {
             );
             let mut ray = Ray::new(Vec3::new(0.1, -0.2, 0.05), d);
             let mut visits = 0;
-            bvh.traverse(&mut ray, |first, count, _, r| {
+            bvh.traverse::<true>(&mut ray, |first, count, _, r| {
                 for i in first..first + count {
                     visits += 1;
                     if let Some(h) = bvh.primitives[i as usize].shape.intersect_hit(r) {
