@@ -831,6 +831,31 @@ fn partition(info: &mut [PrimInfo], pred: impl Fn(&PrimInfo) -> bool) -> usize {
 mod tests {
     use super::*;
 
+    /// A BVH over the triangles `idx` of the vertices `p`, a primitive each.
+    fn triangles_bvh(p: Vec<Vec3>, idx: Vec<u32>) -> Bvh {
+        use crate::shapes::{Triangle, TriangleMesh};
+        let mesh = Arc::new(TriangleMesh::new(
+            &crate::geometry::Transform::IDENTITY,
+            false,
+            idx,
+            p,
+            None,
+            None,
+            None,
+        ));
+        let prims = (0..mesh.triangle_count() as u32)
+            .map(|index| Primitive {
+                shape: Shape::Triangle(Triangle {
+                    mesh: mesh.clone(),
+                    index,
+                }),
+                material: super::NO_MATERIAL,
+                area_light: None,
+            })
+            .collect();
+        Bvh::build(prims, 4)
+    }
+
     /// (max depth, leaves, max leaf size) of the tree, depth counted in wide nodes.
     pub(super) fn stats(bvh: &Bvh) -> (usize, usize, usize) {
         fn walk(bvh: &Bvh, c: Child, depth: usize, acc: &mut (usize, usize, usize)) {
@@ -855,8 +880,6 @@ mod tests {
     /// one tree that reaches every node and every primitive exactly once.
     #[test]
     fn parallel_build_leaves_no_gaps() {
-        use crate::shapes::{Triangle, TriangleMesh};
-        use std::sync::Arc;
         let n = 400;
         let mut p = Vec::new();
         for i in 0..n {
@@ -865,29 +888,10 @@ mod tests {
                 p.extend([c, c + Vec3::X * 0.9, c + Vec3::Y * 0.9]);
             }
         }
-        let idx = (0..p.len() as u32).collect();
-        let mesh = Arc::new(TriangleMesh::new(
-            &crate::geometry::Transform::IDENTITY,
-            false,
-            idx,
-            p,
-            None,
-            None,
-            None,
-        ));
-        let count = mesh.triangle_count();
+        let idx: Vec<u32> = (0..p.len() as u32).collect();
+        let count = idx.len() / 3;
         assert!(count >= 2 * PARALLEL_THRESHOLD);
-        let prims = (0..count as u32)
-            .map(|index| Primitive {
-                shape: Shape::Triangle(Triangle {
-                    mesh: mesh.clone(),
-                    index,
-                }),
-                material: super::NO_MATERIAL,
-                area_light: None,
-            })
-            .collect();
-        let bvh = Bvh::build(prims, 4);
+        let bvh = triangles_bvh(p, idx);
         // Walk the tree: every node once, leaves covering the triangle groups in order and
         // the primitives 0..count once each, each primitive inside its leaf's box, each
         // child's box inside its node's
@@ -970,7 +974,6 @@ mod tests {
     /// (infinite inverse directions) and ones starting on box planes.
     #[test]
     fn wide_traversal_visits_the_leaves_pbrt_v3_visits() {
-        use crate::shapes::{Triangle, TriangleMesh};
         let mut rng = crate::rng::Rng::with_sequence(7);
         let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.uniform_f32();
         let mut p = Vec::new();
@@ -987,26 +990,7 @@ mod tests {
             }
         }
         let idx = (0..p.len() as u32).collect();
-        let mesh = Arc::new(TriangleMesh::new(
-            &crate::geometry::Transform::IDENTITY,
-            false,
-            idx,
-            p,
-            None,
-            None,
-            None,
-        ));
-        let prims = (0..mesh.triangle_count() as u32)
-            .map(|index| Primitive {
-                shape: Shape::Triangle(Triangle {
-                    mesh: mesh.clone(),
-                    index,
-                }),
-                material: super::NO_MATERIAL,
-                area_light: None,
-            })
-            .collect();
-        let bvh = Bvh::build(prims, 4);
+        let bvh = triangles_bvh(p, idx);
         let mut compared = 0;
         for k in 0..3000 {
             let o = Vec3::new(f(-6.0, 6.0), f(-6.0, 6.0), f(-6.0, 6.0));
@@ -1049,8 +1033,6 @@ mod tests {
 
     #[test]
     fn tree_shape_on_a_grid_of_triangles() {
-        use crate::shapes::{Triangle, TriangleMesh};
-        use std::sync::Arc;
         let n = 200;
         let mut p = Vec::new();
         for i in 0..n {
@@ -1060,26 +1042,7 @@ mod tests {
             }
         }
         let idx = (0..p.len() as u32).collect();
-        let mesh = Arc::new(TriangleMesh::new(
-            &crate::geometry::Transform::IDENTITY,
-            false,
-            idx,
-            p,
-            None,
-            None,
-            None,
-        ));
-        let prims = (0..mesh.triangle_count() as u32)
-            .map(|index| Primitive {
-                shape: Shape::Triangle(Triangle {
-                    mesh: mesh.clone(),
-                    index,
-                }),
-                material: super::NO_MATERIAL,
-                area_light: None,
-            })
-            .collect();
-        let bvh = Bvh::build(prims, 4);
+        let bvh = triangles_bvh(p, idx);
         let (depth, leaves, max_leaf) = stats(&bvh);
         eprintln!(
             "depth {depth} leaves {leaves} max leaf {max_leaf} wide nodes {} groups {}",
@@ -1101,8 +1064,6 @@ mod tests {
 
     #[test]
     fn sphere_mesh_visits() {
-        use crate::shapes::{Triangle, TriangleMesh};
-        use std::sync::Arc;
         let n = 224u32;
         let mut p = Vec::new();
         for i in 0..=n {
@@ -1123,26 +1084,7 @@ mod tests {
                 idx.extend([a, b, b + n, a, b + n, a + n]);
             }
         }
-        let mesh = Arc::new(TriangleMesh::new(
-            &crate::geometry::Transform::IDENTITY,
-            false,
-            idx,
-            p,
-            None,
-            None,
-            None,
-        ));
-        let prims = (0..mesh.triangle_count() as u32)
-            .map(|index| Primitive {
-                shape: Shape::Triangle(Triangle {
-                    mesh: mesh.clone(),
-                    index,
-                }),
-                material: super::NO_MATERIAL,
-                area_light: None,
-            })
-            .collect();
-        let bvh = Bvh::build(prims, 4);
+        let bvh = triangles_bvh(p, idx);
         eprintln!("stats {:?}", stats(&bvh));
         let mut total = 0;
         for k in 0..100 {
