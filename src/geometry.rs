@@ -250,6 +250,7 @@ pub fn spherical_direction(
 /// Moves `p` off its surface along the normal `n` by the error bound `p_error`, to the side
 /// `w` points to, and rounds away from `p` so the new origin is strictly past the surface.
 #[must_use]
+#[inline(always)]
 pub fn offset_ray_origin(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
     let d = n.abs().dot(p_error);
     let mut offset = d * n;

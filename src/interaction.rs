@@ -31,6 +31,7 @@ impl Interaction {
 
     /// A ray leaving this point in direction `d`.
     #[must_use]
+    #[inline]
     pub fn spawn_ray(&self, d: Vec3) -> Ray {
         let o = offset_ray_origin(self.p, self.p_error, self.n, d);
         Ray {
@@ -43,6 +44,7 @@ impl Interaction {
 
     /// A ray from this point to the point `p2`, ending just short of it (`t` in `[0, 1)`).
     #[must_use]
+    #[inline]
     pub fn spawn_ray_to_point(&self, p2: Vec3) -> Ray {
         let o = offset_ray_origin(self.p, self.p_error, self.n, p2 - self.p);
         let d = p2 - o;
@@ -56,6 +58,7 @@ impl Interaction {
 
     /// A ray from this point to another interaction, both ends offset off their surfaces.
     #[must_use]
+    #[inline]
     pub fn spawn_ray_to(&self, it: &Interaction) -> Ray {
         let origin = offset_ray_origin(self.p, self.p_error, self.n, it.p - self.p);
         let target = offset_ray_origin(it.p, it.p_error, it.n, origin - it.p);
@@ -177,6 +180,7 @@ impl SurfaceInteraction {
     }
 
     #[must_use]
+    #[inline]
     pub fn spawn_ray(&self, d: Vec3) -> Ray {
         self.it.spawn_ray(d)
     }

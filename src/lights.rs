@@ -60,6 +60,7 @@ pub struct VisibilityTester {
 impl VisibilityTester {
     /// Whether nothing in `bvh` blocks the segment (`p0.spawn_ray_to(p1)`).
     #[must_use]
+    #[inline]
     pub fn unoccluded(&self, bvh: &Bvh) -> bool {
         !bvh.intersect_p(&self.p0.spawn_ray_to(&self.p1))
     }
