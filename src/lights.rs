@@ -274,6 +274,7 @@ impl Light {
     /// `reference`. A sample may still carry black radiance (outside a spot cone, the back of
     /// a one-sided area light), as in pbrt-v3; callers test `li`.
     #[must_use]
+    #[inline]
     pub fn sample_li(&self, reference: &Interaction, u: Vec2) -> Option<LightLiSample> {
         match self {
             Light::Point(pl) => {

@@ -91,7 +91,7 @@ impl TriangleMesh {
 }
 
 /// The `(u, v)` of the three vertices; pbrt-v3's defaults when the mesh has none.
-#[inline]
+#[inline(always)]
 fn vertex_uvs(mesh: &TriangleMesh, v: [usize; 3]) -> [Vec2; 3] {
     match &mesh.uv {
         Some(uv) => [uv[v[0]], uv[v[1]], uv[v[2]]],
@@ -102,7 +102,7 @@ fn vertex_uvs(mesh: &TriangleMesh, v: [usize; 3]) -> [Vec2; 3] {
 /// `dpdu`, `dpdv` from the vertex positions and uvs, with pbrt-v3's fallback to an arbitrary
 /// frame around the geometric normal when the uv parameterization is degenerate. `None` when
 /// that normal is itself degenerate (a zero-area triangle; the hit is bogus).
-#[inline]
+#[inline(always)]
 fn partial_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
     // Compute deltas for triangle partial derivatives
     let duv02 = uv[0] - uv[2];
@@ -130,7 +130,7 @@ fn partial_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
 /// [`partial_derivatives`] for pbrt-v3's default uvs `(0,0), (1,0), (1,1)`, with the same
 /// arithmetic: the determinant is exactly 1, so `dpdu = (-dp02) - (-dp12)` and
 /// `dpdv = (-0 dp02) + (-dp12)` bit for bit.
-#[inline]
+#[inline(always)]
 fn default_uv_partial_derivatives(p: [Vec3; 3]) -> Option<(Vec3, Vec3)> {
     let dp02 = p[0] - p[2];
     let dp12 = p[1] - p[2];
