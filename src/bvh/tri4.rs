@@ -148,6 +148,17 @@ fn test_lanes(g: &TriGroup, r: &WatertightRay, t_max: f32, valid: BVec4A) -> Opt
     let mixed_signs = (e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero))
         & (e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero));
     let det = e0 + e1 + e2;
+    if !(valid & !mixed_signs).any() {
+        // Every lane's ray passes outside its triangle: the rest could only reject them
+        return Some(LaneHits {
+            mask: 0,
+            e0,
+            e1,
+            e2,
+            det,
+            t_scaled: zero,
+        });
+    }
     // Compute scaled hit distance and test against the ray's t range
     p0z *= sz;
     p1z *= sz;
@@ -156,6 +167,18 @@ fn test_lanes(g: &TriGroup, r: &WatertightRay, t_max: f32, valid: BVec4A) -> Opt
     let t_max_det = Vec4::splat(t_max) * det;
     let out_neg = det.cmplt(zero) & (t_scaled.cmpge(zero) | t_scaled.cmplt(t_max_det));
     let out_pos = det.cmpgt(zero) & (t_scaled.cmple(zero) | t_scaled.cmpgt(t_max_det));
+    let in_range = valid & !(mixed_signs | det.cmpeq(zero) | out_neg | out_pos);
+    if !in_range.any() {
+        // No lane hits within the ray's range: the error bound could only reject more
+        return Some(LaneHits {
+            mask: 0,
+            e0,
+            e1,
+            e2,
+            det,
+            t_scaled,
+        });
+    }
     let inv_det = Vec4::ONE / det;
     let t = t_scaled * inv_det;
     // Ensure that the computed t is conservatively greater than zero
