@@ -103,6 +103,18 @@ struct LaneHits {
     t_scaled: Vec4,
 }
 
+impl LaneHits {
+    /// No lane passes (the other fields are then never read).
+    const NONE: LaneHits = LaneHits {
+        mask: 0,
+        e0: Vec4::ZERO,
+        e1: Vec4::ZERO,
+        e2: Vec4::ZERO,
+        det: Vec4::ZERO,
+        t_scaled: Vec4::ZERO,
+    };
+}
+
 /// Lanes `0..n`.
 #[inline(always)]
 fn lanes(n: u32) -> BVec4A {
@@ -150,14 +162,7 @@ fn test_lanes(g: &TriGroup, r: &WatertightRay, t_max: f32, valid: BVec4A) -> Opt
     let det = e0 + e1 + e2;
     if !(valid & !mixed_signs).any() {
         // Every lane's ray passes outside its triangle: the rest could only reject them
-        return Some(LaneHits {
-            mask: 0,
-            e0,
-            e1,
-            e2,
-            det,
-            t_scaled: zero,
-        });
+        return Some(LaneHits::NONE);
     }
     // Compute scaled hit distance and test against the ray's t range
     p0z *= sz;
@@ -170,14 +175,7 @@ fn test_lanes(g: &TriGroup, r: &WatertightRay, t_max: f32, valid: BVec4A) -> Opt
     let in_range = valid & !(mixed_signs | det.cmpeq(zero) | out_neg | out_pos);
     if !in_range.any() {
         // No lane hits within the ray's range: the error bound could only reject more
-        return Some(LaneHits {
-            mask: 0,
-            e0,
-            e1,
-            e2,
-            det,
-            t_scaled,
-        });
+        return Some(LaneHits::NONE);
     }
     let inv_det = Vec4::ONE / det;
     let t = t_scaled * inv_det;
