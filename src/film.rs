@@ -67,6 +67,8 @@ pub mod defaults {
 
 /// Longest span of pixels one sample can touch along an axis: `2 * MAX_RADIUS + 1`, plus slack.
 const MAX_FOOTPRINT: usize = 2 * crate::filters::MAX_RADIUS as usize + 2;
+/// Pixels per side below which a sample's offset tables use a small array.
+const SMALL_FOOTPRINT: usize = 16;
 
 /// An integer rectangle `[min, max)`, pbrt's `Bounds2i` (max exclusive).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -626,17 +628,36 @@ impl FilmTile {
         }
         let (nx, ny) = ((p1.x - p0.x) as usize, (p1.y - p0.y) as usize);
         debug_assert!(nx <= MAX_FOOTPRINT && ny <= MAX_FOOTPRINT);
-        let (nx, ny) = (nx.min(MAX_FOOTPRINT), ny.min(MAX_FOOTPRINT));
+        // Most filters cover a few pixels; their offset tables fit in a small array, which is
+        // cheaper to set up than one sized for the widest filter.
+        if nx <= SMALL_FOOTPRINT && ny <= SMALL_FOOTPRINT {
+            self.splat::<SMALL_FOOTPRINT>(p0, p1, p_discrete, l, sample_weight);
+        } else {
+            self.splat::<MAX_FOOTPRINT>(p0, p1, p_discrete, l, sample_weight);
+        }
+    }
+
+    /// Adds the sample to the pixels `p0..p1`, whose sides are at most `N` pixels long.
+    fn splat<const N: usize>(
+        &mut self,
+        p0: IVec2,
+        p1: IVec2,
+        p_discrete: Vec2,
+        l: Vec3,
+        sample_weight: f32,
+    ) {
+        let (nx, ny) = ((p1.x - p0.x) as usize, (p1.y - p0.y) as usize);
+        let (nx, ny) = (nx.min(N), ny.min(N));
 
         // Precompute x and y filter table offsets
         let table_w = FILTER_TABLE_WIDTH as f32;
-        let mut ifx = [0u8; MAX_FOOTPRINT];
+        let mut ifx = [0u8; N];
         for (i, slot) in ifx[..nx].iter_mut().enumerate() {
             let x = p0.x + i as i32;
             let fx = ((x as f32 - p_discrete.x) * self.inv_filter_radius.x * table_w).abs();
             *slot = (fx.floor() as usize).min(FILTER_TABLE_WIDTH - 1) as u8;
         }
-        let mut ify = [0u8; MAX_FOOTPRINT];
+        let mut ify = [0u8; N];
         for (i, slot) in ify[..ny].iter_mut().enumerate() {
             let y = p0.y + i as i32;
             let fy = ((y as f32 - p_discrete.y) * self.inv_filter_radius.y * table_w).abs();
