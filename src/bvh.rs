@@ -1,6 +1,6 @@
 //! pbrt-v3's bounding volume hierarchy (`Accelerator "bvh" "integer maxnodeprims" [4]`,
 //! `accelerators/bvh.cpp`): a surface-area-heuristic build over 12 buckets, flattened into a
-//! depth-first array of 32-byte nodes, which is then turned into nodes of four children
+//! depth-first array of 32-byte nodes, which is then turned into nodes of up to eight children
 //! ([`wide`]) for closest-hit traversal that visits the leaves pbrt-v3 visits, near child
 //! first, in its order, and any-hit traversal that stops at the first hit.
 //!
@@ -136,6 +136,9 @@ thread_local!(static NODE_VISITS: std::cell::Cell<usize> = const { std::cell::Ce
 
 /// Traversal stack depth; the build keeps the tree no deeper than this.
 const STACK_SIZE: usize = 64;
+/// Children waiting on the traversal stack at most: a wide node spans three binary levels,
+/// and each visit leaves at most all but one of its children waiting.
+const PENDING_SIZE: usize = (wide::WIDTH - 1) * STACK_SIZE.div_ceil(3);
 /// Past this depth the build stops using the SAH and splits by equal counts, which bounds
 /// the tree depth by `SAH_MAX_DEPTH + log2(n)`.
 const SAH_MAX_DEPTH: usize = 32;
@@ -164,7 +167,7 @@ pub struct Bvh {
     /// Bounds of everything, and the root: a leaf, or the first of [`Bvh::nodes`].
     bounds: Bounds3,
     root: Option<Child>,
-    /// The interior nodes, four children each, depth-first (see [`wide`]).
+    /// The interior nodes, up to eight children each, depth-first (see [`wide`]).
     nodes: Vec<WideNode>,
     /// The binary tree the wide one was made from, to check the traversal against.
     #[cfg(test)]
@@ -244,7 +247,7 @@ impl Bvh {
         close_gaps(sparse, 0, &mut nodes);
         drop(room);
         bvh.fill_leaves(&mut nodes, order);
-        bvh.nodes = Vec::with_capacity(nodes.len() / 3);
+        bvh.nodes = Vec::with_capacity(nodes.len() / 7);
         bvh.root = Some(wide::wide_nodes(&nodes, 0, &mut bvh.nodes));
         bvh.bounds = Bounds3 {
             min: Vec3::from(nodes[0].min),
@@ -491,13 +494,13 @@ impl Bvh {
             return;
         };
         let boxes = RayBoxes::new(ray);
-        if !box_hit(&self.bounds, ray, boxes.inv_dir3, boxes.neg) {
+        if !box_hit(&self.bounds, ray, boxes.inv_dir, boxes.neg) {
             return;
         }
         // Follow ray through BVH nodes to find primitive intersections
         // Left uninitialized (clearing it would cost more than a short traversal); only
         // entries below `to_visit`, each written by a push, are read
-        let mut stack = [MaybeUninit::<Pending>::uninit(); 3 * STACK_SIZE / 2];
+        let mut stack = [MaybeUninit::<Pending>::uninit(); PENDING_SIZE];
         let mut to_visit = 0usize;
         let mut current = root;
         loop {
@@ -515,10 +518,12 @@ impl Bvh {
                 if hits != 0 {
                     // Advance to the first child hit in pbrt-v3's order; put the others on
                     // the stack, the next one on top
-                    let mut next = [0usize; 4];
+                    let mut next = [0usize; wide::WIDTH];
                     let mut n = 0;
                     if ORDERED {
-                        for slot in node.order(boxes.neg) {
+                        let order = node.order(boxes.octant);
+                        for i in 0..wide::WIDTH {
+                            let slot = (order >> (3 * i)) as usize & 7;
                             next[n] = slot;
                             n += (hits >> slot) as usize & 1;
                         }

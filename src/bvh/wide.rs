@@ -1,18 +1,24 @@
-//! The traversal's form of the tree: each node holds the boxes of up to four children (the
-//! grandchildren of a node of the binary tree the build makes), tested against a ray in SIMD
-//! lanes with pbrt-v3's box test, lane by lane the same arithmetic as the scalar test.
+//! The traversal's form of the tree: each node holds the boxes of up to eight children (the
+//! nodes three levels below a node of the binary tree the build makes), tested against a ray
+//! in SIMD lanes with pbrt-v3's box test, lane by lane the same arithmetic as the scalar test.
 //!
 //! The children are then visited in exactly the order pbrt-v3's traversal of the binary tree
 //! reaches them (near child first by the sign of the ray's direction on each split axis), and
 //! a child that waited on the stack is checked again against the then current `t_max`, so the
-//! same leaves are visited in the same order as pbrt-v3 visits them. The binary level in
-//! between is not tested: its box contains its children's, and the rounded distances are
+//! same leaves are visited in the same order as pbrt-v3 visits them. The binary levels in
+//! between are not tested: a box contains its children's, and the rounded distances are
 //! monotone in the box planes, so a child the ray enters is never inside a box it misses.
 
-use glam::{BVec4A, Vec3, Vec4};
+use glam::Vec3;
 
 use super::LinearNode;
 use crate::geometry::{gamma, Ray};
+
+/// Children per node.
+pub(super) const WIDTH: usize = 8;
+
+/// One value per child slot.
+type Lanes = [f32; WIDTH];
 
 /// A child of a [`WideNode`]: an interior node (`n_prims == 0`, `offset` its index in the
 /// node array) or a leaf (`offset` and `n_prims` as in the binary tree's leaf).
@@ -23,25 +29,55 @@ pub(super) struct Child {
     pub(super) all_triangles: bool,
 }
 
-/// Up to four children, in the binary tree's depth-first order: slots 0 and 1 come from the
-/// first child of the binary node, 2 and 3 from its second (a child that is a leaf takes its
-/// first slot alone).
+/// Up to eight children, in the binary tree's depth-first order. The bits of a slot, high to
+/// low, are the branches taken at the three binary levels below the node (0 for the first
+/// child); a leaf above the third level takes the lowest slot of its branch.
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 pub(super) struct WideNode {
     /// `lo[axis]` and `hi[axis]` hold lane `i` for slot `i`.
-    lo: [Vec4; 3],
-    hi: [Vec4; 3],
-    pub(super) offset: [u32; 4],
-    pub(super) n_prims: [u8; 4],
-    pub(super) all_triangles: [bool; 4],
+    lo: [Lanes; 3],
+    hi: [Lanes; 3],
+    offset: [u32; WIDTH],
+    n_prims: [u8; WIDTH],
+    /// For each octant of ray directions (bit `a` of the octant set when the direction is
+    /// negative on axis `a`), seven bits: whether such a ray visits the second child of each
+    /// binary node between this node and its children first. The binary nodes are numbered
+    /// as in a heap: 0 the top one, `2k + 1` and `2k + 2` the children of `k`.
+    second_first: u64,
+    /// Bit `i` set when slot `i` holds a leaf of triangles only.
+    all_triangles: u8,
     /// Bit `i` set when slot `i` holds a child.
     used: u8,
-    /// The split axes of the binary node and of its first and second child.
-    axes: [u8; 3],
 }
 
-const _: () = assert!(std::mem::size_of::<WideNode>() == 128);
+const _: () = assert!(std::mem::size_of::<WideNode>() == 256);
+
+/// For each 7-bit `second_first` pattern, the slots in visiting order, three bits each.
+static VISIT_ORDER: [u32; 128] = {
+    let mut table = [0; 128];
+    let mut flips = 0;
+    while flips < 128 {
+        table[flips] = visit_order(flips as u32);
+        flips += 1;
+    }
+    table
+};
+
+/// The slots in the order a traversal of three binary levels reaches them, where bit `k` of
+/// `flips` says that binary node `k` (heap numbering) is left by its second child first.
+const fn visit_order(flips: u32) -> u32 {
+    let mut order = 0;
+    let mut k = 0;
+    while k < WIDTH as u32 {
+        let b1 = (k >> 2) ^ (flips & 1);
+        let b2 = ((k >> 1) & 1) ^ ((flips >> (1 + b1)) & 1);
+        let b3 = (k & 1) ^ ((flips >> (3 + 2 * b1 + b2)) & 1);
+        order |= ((b1 << 2) | (b2 << 1) | b3) << (3 * k);
+        k += 1;
+    }
+    order
+}
 
 impl WideNode {
     #[inline(always)]
@@ -49,51 +85,41 @@ impl WideNode {
         Child {
             offset: self.offset[slot],
             n_prims: self.n_prims[slot],
-            all_triangles: self.all_triangles[slot],
+            all_triangles: self.all_triangles & (1 << slot) != 0,
         }
     }
 
-    /// The slots in the order pbrt-v3's traversal reaches them for a ray whose direction is
-    /// negative on the axes `neg`.
+    /// The slots in the order pbrt-v3's traversal reaches them for a ray in direction octant
+    /// `octant`, three bits each, the first lowest.
     #[inline(always)]
-    pub(super) fn order(&self, neg: [bool; 3]) -> [usize; 4] {
-        let [top, first, second] = self.axes.map(|a| neg[usize::from(a)]);
-        let (a0, a1) = if first { (1, 0) } else { (0, 1) };
-        let (b0, b1) = if second { (3, 2) } else { (2, 3) };
-        if top {
-            [b0, b1, a0, a1]
-        } else {
-            [a0, a1, b0, b1]
-        }
+    pub(super) fn order(&self, octant: u32) -> u32 {
+        VISIT_ORDER[((self.second_first >> (7 * octant)) & 127) as usize]
     }
 
     /// Bit `i` set when slot `i`'s box is hit with `t` in `[0, t_max)`, and each lane's
     /// entry distance (see [`RayBoxes`]).
     #[inline(always)]
-    pub(super) fn hit(&self, r: &RayBoxes, t_max: f32) -> (u32, Vec4) {
+    pub(super) fn hit(&self, r: &RayBoxes, t_max: f32) -> (u32, Lanes) {
         let pick = |axis: usize| {
             if r.neg[axis] {
-                (self.hi[axis], self.lo[axis])
+                (&self.hi[axis], &self.lo[axis])
             } else {
-                (self.lo[axis], self.hi[axis])
+                (&self.lo[axis], &self.hi[axis])
             }
         };
         let (x, y, z) = (pick(0), pick(1), pick(2));
         let (entry, hit) = r.test([x.0, y.0, z.0], [x.1, y.1, z.1], t_max);
-        (hit.bitmask() & u32::from(self.used), entry)
+        (hit & u32::from(self.used), entry)
     }
 }
 
-/// Per-axis values of four lanes.
-type PerAxis = [Vec4; 3];
-
 /// Per-ray constants of the box test: pbrt-v3's `invDir` and `dirIsNeg`.
 pub(super) struct RayBoxes {
-    o: [Vec4; 3],
-    inv_dir: [Vec4; 3],
+    o: Vec3,
+    pub(super) inv_dir: Vec3,
     pub(super) neg: [bool; 3],
-    /// `inv_dir` as one vector, for the scalar test of the root's box.
-    pub(super) inv_dir3: Vec3,
+    /// `neg` as bits, axis `a` in bit `a`.
+    pub(super) octant: u32,
 }
 
 impl RayBoxes {
@@ -102,37 +128,46 @@ impl RayBoxes {
         let inv_dir = Vec3::ONE / ray.d;
         let neg = [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0];
         RayBoxes {
-            o: [ray.o.x, ray.o.y, ray.o.z].map(Vec4::splat),
-            inv_dir: [inv_dir.x, inv_dir.y, inv_dir.z].map(Vec4::splat),
+            o: ray.o,
+            inv_dir,
             neg,
-            inv_dir3: inv_dir,
+            octant: u32::from(neg[0]) | u32::from(neg[1]) << 1 | u32::from(neg[2]) << 2,
         }
     }
 
-    /// pbrt-v3's `Bounds3::IntersectP(ray, invDir, dirIsNeg)` in four lanes, with the far
+    /// pbrt-v3's `Bounds3::IntersectP(ray, invDir, dirIsNeg)` in eight lanes, with the far
     /// distances widened by `1 + 2 gamma(3)` so rounding never culls a box the ray touches:
-    /// each lane's entry distance, and whether the lane's box is hit before `t_max`. The
-    /// selects keep the scalar test's comparisons, NaNs included; a lane that the scalar
-    /// test would leave early is only masked.
+    /// each lane's entry distance, and a bit per lane set when its box is hit before
+    /// `t_max`. The selects keep the scalar test's comparisons, NaNs included; a lane that
+    /// the scalar test would leave early is only masked.
     #[inline(always)]
-    fn test(&self, near: PerAxis, far: PerAxis, t_max: f32) -> (Vec4, BVec4A) {
-        let widen = Vec4::splat(1.0 + 2.0 * gamma(3));
-        let (o, inv) = (&self.o, &self.inv_dir);
-        let mut t0 = (near[0] - o[0]) * inv[0];
-        let mut t1 = (far[0] - o[0]) * inv[0];
-        let ty0 = (near[1] - o[1]) * inv[1];
-        let ty1 = (far[1] - o[1]) * inv[1] * widen;
-        t1 *= widen;
-        let mut miss = t0.cmpgt(ty1) | ty0.cmpgt(t1);
-        t0 = Vec4::select(ty0.cmpgt(t0), ty0, t0);
-        t1 = Vec4::select(ty1.cmplt(t1), ty1, t1);
-        let tz0 = (near[2] - o[2]) * inv[2];
-        let tz1 = (far[2] - o[2]) * inv[2] * widen;
-        miss |= t0.cmpgt(tz1) | tz0.cmpgt(t1);
-        t0 = Vec4::select(tz0.cmpgt(t0), tz0, t0);
-        t1 = Vec4::select(tz1.cmplt(t1), tz1, t1);
-        let hit = !miss & t0.cmplt(Vec4::splat(t_max)) & t1.cmpgt(Vec4::ZERO);
-        (t0, hit)
+    fn test(&self, near: [&Lanes; 3], far: [&Lanes; 3], t_max: f32) -> (Lanes, u32) {
+        let widen = 1.0 + 2.0 * gamma(3);
+        let (o, inv) = (self.o, self.inv_dir);
+        let mut entry = [0.0; WIDTH];
+        let mut hit = [false; WIDTH];
+        for i in 0..WIDTH {
+            let mut t0 = (near[0][i] - o.x) * inv.x;
+            let mut t1 = (far[0][i] - o.x) * inv.x;
+            let ty0 = (near[1][i] - o.y) * inv.y;
+            let ty1 = (far[1][i] - o.y) * inv.y * widen;
+            t1 *= widen;
+            let mut miss = (t0 > ty1) | (ty0 > t1);
+            t0 = if ty0 > t0 { ty0 } else { t0 };
+            t1 = if ty1 < t1 { ty1 } else { t1 };
+            let tz0 = (near[2][i] - o.z) * inv.z;
+            let tz1 = (far[2][i] - o.z) * inv.z * widen;
+            miss |= (t0 > tz1) | (tz0 > t1);
+            t0 = if tz0 > t0 { tz0 } else { t0 };
+            t1 = if tz1 < t1 { tz1 } else { t1 };
+            entry[i] = t0;
+            hit[i] = !miss & (t0 < t_max) & (t1 > 0.0);
+        }
+        let mut bits = 0;
+        for (i, &h) in hit.iter().enumerate() {
+            bits |= u32::from(h) << i;
+        }
+        (entry, bits)
     }
 }
 
@@ -150,29 +185,28 @@ pub(super) fn wide_nodes(nodes: &[LinearNode], i: usize, wide: &mut Vec<WideNode
     }
     let me = wide.len();
     wide.push(WideNode::default());
-    let halves = [i + 1, node.offset as usize];
-    let mut slots = [None; 4];
-    for (k, &h) in halves.iter().enumerate() {
-        let half = &nodes[h];
-        if half.n_prims > 0 {
-            slots[2 * k] = Some(h);
-        } else {
-            slots[2 * k] = Some(h + 1);
-            slots[2 * k + 1] = Some(half.offset as usize);
-        }
-    }
+    let mut slots = [None; WIDTH];
+    let mut axes = [None; 7];
+    gather(nodes, i, 0, 0, 0, &mut slots, &mut axes);
     let mut w = WideNode {
-        lo: [Vec4::splat(f32::INFINITY); 3],
-        hi: [Vec4::splat(f32::NEG_INFINITY); 3],
-        axes: [node.axis, nodes[halves[0]].axis, nodes[halves[1]].axis],
+        lo: [[f32::INFINITY; WIDTH]; 3],
+        hi: [[f32::NEG_INFINITY; WIDTH]; 3],
         ..WideNode::default()
     };
+    for octant in 0..8u32 {
+        for (k, axis) in axes.iter().enumerate() {
+            if let Some(a) = axis {
+                let bit = u64::from((octant >> a) & 1);
+                w.second_first |= bit << (7 * octant as usize + k);
+            }
+        }
+    }
     for (slot, &s) in slots.iter().enumerate() {
         let Some(s) = s else { continue };
         let c = wide_nodes(nodes, s, wide);
         w.offset[slot] = c.offset;
         w.n_prims[slot] = c.n_prims;
-        w.all_triangles[slot] = c.all_triangles;
+        w.all_triangles |= u8::from(c.all_triangles) << slot;
         w.used |= 1 << slot;
         for axis in 0..3 {
             w.lo[axis][slot] = nodes[s].min[axis];
@@ -187,11 +221,42 @@ pub(super) fn wide_nodes(nodes: &[LinearNode], i: usize, wide: &mut Vec<WideNode
     }
 }
 
+/// Puts the binary subtree `nodes[n]`, `level` levels below a wide node's binary node, into
+/// the wide node's slots from `slot` on: itself if it is a leaf or three levels down, else
+/// its children's subtrees, noting its split axis as binary node `k` (heap numbering).
+fn gather(
+    nodes: &[LinearNode],
+    n: usize,
+    level: usize,
+    slot: usize,
+    k: usize,
+    slots: &mut [Option<usize>; WIDTH],
+    axes: &mut [Option<u8>; 7],
+) {
+    if level == 3 || nodes[n].n_prims > 0 {
+        slots[slot] = Some(n);
+        return;
+    }
+    axes[k] = Some(nodes[n].axis);
+    let half = WIDTH >> (level + 1);
+    gather(nodes, n + 1, level + 1, slot, 2 * k + 1, slots, axes);
+    let second = nodes[n].offset as usize;
+    gather(
+        nodes,
+        second,
+        level + 1,
+        slot + half,
+        2 * k + 2,
+        slots,
+        axes,
+    );
+}
+
 #[cfg(test)]
 impl WideNode {
     /// The children in slot order, with their boxes.
     pub(super) fn children(&self) -> Vec<(Child, crate::geometry::Bounds3)> {
-        (0..4)
+        (0..WIDTH)
             .filter(|slot| self.used & (1 << slot) != 0)
             .map(|slot| {
                 let b = crate::geometry::Bounds3 {
