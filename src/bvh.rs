@@ -518,31 +518,32 @@ impl Bvh {
                 if hits != 0 {
                     // Advance to the first child hit in pbrt-v3's order; put the others on
                     // the stack, the next one on top
-                    let mut next = [0usize; wide::WIDTH];
+                    let mut next = [0u8; wide::WIDTH];
                     let mut n = 0;
                     if ORDERED {
                         let order = node.order(boxes.octant);
                         for i in 0..wide::WIDTH {
-                            let slot = (order >> (3 * i)) as usize & 7;
-                            next[n] = slot;
+                            let slot = (order >> (3 * i)) & 7;
+                            next[n] = slot as u8;
                             n += (hits >> slot) as usize & 1;
                         }
                     } else {
                         let mut bits = hits;
                         while bits != 0 {
-                            next[n] = bits.trailing_zeros() as usize;
+                            next[n] = bits.trailing_zeros() as u8;
                             bits &= bits - 1;
                             n += 1;
                         }
                     }
                     for &slot in next[1..n].iter().rev() {
+                        let slot = usize::from(slot);
                         stack[to_visit] = MaybeUninit::new(Pending {
                             child: node.child(slot),
                             t_enter: t_enter[slot],
                         });
                         to_visit += 1;
                     }
-                    current = node.child(next[0]);
+                    current = node.child(usize::from(next[0]));
                     continue;
                 }
             }

@@ -142,6 +142,66 @@ impl RayBoxes {
     /// the scalar test would leave early is only masked.
     #[inline(always)]
     fn test(&self, near: [&Lanes; 3], far: [&Lanes; 3], t_max: f32) -> (Lanes, u32) {
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+        return self.test_avx(near, far, t_max);
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+        return self.test_lanes(near, far, t_max);
+    }
+
+    /// [`RayBoxes::test`] in AVX registers, the same operations and results: the masks
+    /// stay in registers, where the lane-by-lane form builds its bits one at a time.
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    #[inline(always)]
+    fn test_avx(&self, near: [&Lanes; 3], far: [&Lanes; 3], t_max: f32) -> (Lanes, u32) {
+        use std::arch::x86_64::{
+            __m256, _mm256_and_ps, _mm256_andnot_ps, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_max_ps,
+            _mm256_min_ps, _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_set1_ps,
+            _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps, _CMP_GT_OQ, _CMP_LT_OQ,
+        };
+        // SAFETY: the build enables AVX (the cfg above), so the CPU running this has it; the
+        // loads and the store stay within their arrays
+        unsafe {
+            // Each load reads the eight floats of a `Lanes`
+            let load = |a: &Lanes| -> __m256 { _mm256_loadu_ps(a.as_ptr()) };
+            let widen = _mm256_set1_ps(1.0 + 2.0 * gamma(3));
+            let o = self.o.to_array().map(|v| _mm256_set1_ps(v));
+            let inv = self.inv_dir.to_array().map(|v| _mm256_set1_ps(v));
+            let slab =
+                |axis: usize, b: &Lanes| _mm256_mul_ps(_mm256_sub_ps(load(b), o[axis]), inv[axis]);
+            let gt = |a, b| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
+            let mut t0 = slab(0, near[0]);
+            let mut t1 = slab(0, far[0]);
+            let ty0 = slab(1, near[1]);
+            let ty1 = _mm256_mul_ps(slab(1, far[1]), widen);
+            t1 = _mm256_mul_ps(t1, widen);
+            let mut miss = _mm256_or_ps(gt(t0, ty1), gt(ty0, t1));
+            // max(a, b) is `a > b ? a : b` and min(a, b) `a < b ? a : b`, NaNs included
+            t0 = _mm256_max_ps(ty0, t0);
+            t1 = _mm256_min_ps(ty1, t1);
+            let tz0 = slab(2, near[2]);
+            let tz1 = _mm256_mul_ps(slab(2, far[2]), widen);
+            miss = _mm256_or_ps(miss, _mm256_or_ps(gt(t0, tz1), gt(tz0, t1)));
+            t0 = _mm256_max_ps(tz0, t0);
+            t1 = _mm256_min_ps(tz1, t1);
+            let in_range = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_LT_OQ>(t0, _mm256_set1_ps(t_max)),
+                gt(t1, _mm256_setzero_ps()),
+            );
+            let hit = _mm256_andnot_ps(miss, in_range);
+            let mut entry = [0.0; WIDTH];
+            // Writes the eight floats of `entry`
+            _mm256_storeu_ps(entry.as_mut_ptr(), t0);
+            (entry, _mm256_movemask_ps(hit) as u32)
+        }
+    }
+
+    /// [`RayBoxes::test`] lane by lane, for CPUs without AVX.
+    #[cfg_attr(
+        all(target_arch = "x86_64", target_feature = "avx", not(test)),
+        allow(dead_code)
+    )]
+    #[inline(always)]
+    fn test_lanes(&self, near: [&Lanes; 3], far: [&Lanes; 3], t_max: f32) -> (Lanes, u32) {
         let widen = 1.0 + 2.0 * gamma(3);
         let (o, inv) = (self.o, self.inv_dir);
         let mut entry = [0.0; WIDTH];
@@ -266,5 +326,82 @@ impl WideNode {
                 (self.child(slot), b)
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The AVX box test, where the build has it, gives the lane-by-lane test's bits and
+    /// entry distances, bit for bit: on random boxes, empty and infinite ones, and rays
+    /// along the axes starting on box planes, where slabs are NaN.
+    #[test]
+    fn box_test_forms_agree() {
+        let mut rng = Rng::with_sequence(7);
+        let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.uniform_f32();
+        let mut compared = 0;
+        for k in 0..4000 {
+            let mut lo = [[0.0; WIDTH]; 3];
+            let mut hi = [[0.0; WIDTH]; 3];
+            for axis in 0..3 {
+                for i in 0..WIDTH {
+                    let (a, b) = (f(-4.0, 4.0), f(-4.0, 4.0));
+                    (lo[axis][i], hi[axis][i]) = match (k + i) % 9 {
+                        0 => (f32::INFINITY, f32::NEG_INFINITY),
+                        1 => (f32::NEG_INFINITY, f32::INFINITY),
+                        2 => (a.round(), a.round()),
+                        _ => (a.min(b), a.max(b)),
+                    };
+                }
+            }
+            let mut o = Vec3::new(f(-5.0, 5.0), f(-5.0, 5.0), f(-5.0, 5.0));
+            let mut d = Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0));
+            if k % 3 == 0 {
+                // Along an axis, from a point on the planes of whole coordinates
+                o = o.round();
+                d = Vec3::ZERO;
+                d[k % 9 / 3] = if k % 2 == 0 { 1.0 } else { -1.0 };
+            }
+            let ray = Ray::new(o, d);
+            let r = RayBoxes::new(&ray);
+            let pick = |axis: usize| {
+                if r.neg[axis] {
+                    (&hi[axis], &lo[axis])
+                } else {
+                    (&lo[axis], &hi[axis])
+                }
+            };
+            let (x, y, z) = (pick(0), pick(1), pick(2));
+            let t_max = if k % 4 == 0 {
+                f32::INFINITY
+            } else {
+                f(0.0, 8.0)
+            };
+            let (entry, bits) = r.test([x.0, y.0, z.0], [x.1, y.1, z.1], t_max);
+            let (entry_l, bits_l) = r.test_lanes([x.0, y.0, z.0], [x.1, y.1, z.1], t_max);
+            assert_eq!(bits, bits_l, "ray {o} {d}");
+            assert_eq!(entry.map(f32::to_bits), entry_l.map(f32::to_bits));
+            compared += bits.count_ones();
+        }
+        assert!(compared > 2000, "only {compared} boxes hit");
+    }
+
+    /// The visiting order of a node whose binary nodes all split on x: for a ray going
+    /// towards +x the slots in order, towards -x reversed.
+    #[test]
+    fn visit_order_follows_the_near_child() {
+        let slots = |order: u32| {
+            (0..WIDTH)
+                .map(|i| (order >> (3 * i)) & 7)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(slots(visit_order(0)), [0, 1, 2, 3, 4, 5, 6, 7]);
+        assert_eq!(slots(visit_order(127)), [7, 6, 5, 4, 3, 2, 1, 0]);
+        // Only the top node flipped: the second half first, each half in order
+        assert_eq!(slots(visit_order(1)), [4, 5, 6, 7, 0, 1, 2, 3]);
+        // Only the last node of the third level (heap number 6) flipped
+        assert_eq!(slots(visit_order(1 << 6)), [0, 1, 2, 3, 4, 5, 7, 6]);
     }
 }
