@@ -70,10 +70,10 @@ impl Rng {
     /// # Panics
     /// If `b` is zero.
     pub fn uniform_u32_below(&mut self, b: u32) -> u32 {
-        let threshold = b.wrapping_neg() % b;
         loop {
             let r = self.uniform_u32();
-            if r >= threshold {
+            // The threshold 2^32 mod b is below b, so it needs computing only for r < b
+            if r >= b || r >= b.wrapping_neg() % b {
                 return r % b;
             }
         }
