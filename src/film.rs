@@ -649,19 +649,20 @@ impl FilmTile {
         let (nx, ny) = ((p1.x - p0.x) as usize, (p1.y - p0.y) as usize);
         let (nx, ny) = (nx.min(N), ny.min(N));
 
-        // Precompute x and y filter table offsets
+        // Precompute x and y filter table offsets (the conversions truncate: the floor of
+        // these non-negative values)
         let table_w = FILTER_TABLE_WIDTH as f32;
         let mut ifx = [0u8; N];
         for (i, slot) in ifx[..nx].iter_mut().enumerate() {
             let x = p0.x + i as i32;
             let fx = ((x as f32 - p_discrete.x) * self.inv_filter_radius.x * table_w).abs();
-            *slot = (fx.floor() as usize).min(FILTER_TABLE_WIDTH - 1) as u8;
+            *slot = (fx as usize).min(FILTER_TABLE_WIDTH - 1) as u8;
         }
         let mut ify = [0u8; N];
         for (i, slot) in ify[..ny].iter_mut().enumerate() {
             let y = p0.y + i as i32;
             let fy = ((y as f32 - p_discrete.y) * self.inv_filter_radius.y * table_w).abs();
-            *slot = (fy.floor() as usize).min(FILTER_TABLE_WIDTH - 1) as u8;
+            *slot = (fy as usize).min(FILTER_TABLE_WIDTH - 1) as u8;
         }
 
         // Loop over filter support and add sample to pixel arrays
