@@ -153,6 +153,9 @@ const MIN_LEAF_LIMIT: usize = 8;
 /// SAH cost of a primitive in a leaf relative to a node traversal (pbrt-v3: 1); lower since
 /// leaf triangles are tested four at a time.
 const LEAF_COST_PER_PRIM: f32 = 0.5;
+/// SAH weight, in triangles, of a primitive that is not tested in a group of four: a
+/// sphere's or disk's test transforms the ray and solves with error bounds.
+const COSTLY_PRIM_WEIGHT: f32 = 8.0;
 
 #[derive(Debug, Default)]
 pub struct Bvh {
@@ -240,7 +243,15 @@ impl Bvh {
         // the gaps are never written, so their pages never become resident.
         let mut room = SparseNodes::new(2 * info.len() - 1);
         let sparse = room.nodes();
-        let count = recursive_build(&mut info, 0, 0, max_prims, sparse, 0);
+        // Shapes other than groupable triangles cost several triangle tests each
+        let costly: Vec<bool> = (0..bvh.primitives.len() as u32)
+            .map(|id| bvh.prim(id).groupable_vertices().is_none())
+            .collect();
+        let build = Build {
+            max_prims,
+            costly: &costly,
+        };
+        let count = build.recursive(&mut info, 0, 0, sparse, 0);
         let order: Vec<u32> = info.iter().map(|pi| pi.index).collect();
         drop(info);
         let mut nodes = Vec::with_capacity(count);
@@ -664,146 +675,160 @@ fn bucket_of(centroid_bounds: &Bounds3, c: Vec3, dim: usize) -> usize {
     b.min(N_BUCKETS - 1)
 }
 
-/// pbrt-v3's `recursiveBuild` and `flattenBVHTree` in one pass over `info` (which starts at
-/// position `first` of the whole array): partitions `info` in place and writes the subtree
-/// into `nodes` (which starts at position `at` of the whole node array) depth-first, each
-/// interior node followed by its first child. Returns the subtree's node count; subtrees
-/// built in parallel leave gaps between them (see [`close_gaps`]).
-fn recursive_build(
-    info: &mut [PrimInfo],
-    first: usize,
-    depth: usize,
+/// What the build needs besides the primitives.
+struct Build<'a> {
     max_prims: usize,
-    nodes: &mut [LinearNode],
-    at: usize,
-) -> usize {
-    let n = info.len();
-    // Compute bounds of all primitives in BVH node
-    let bounds = info
-        .iter()
-        .fold(Bounds3::EMPTY, |b, pi| b.union(&pi.bounds));
-    if n == 1 {
-        return write_leaf(nodes, bounds, first, n);
-    }
-    // Compute bound of primitive centroids, choose split dimension dim
-    let centroid_bounds = info
-        .iter()
-        .fold(Bounds3::EMPTY, |b, pi| b.union_point(pi.centroid()));
-    let dim = centroid_bounds.maximum_extent();
-    let extent = centroid_bounds.max[dim] - centroid_bounds.min[dim];
-    // (NaN extents count as degenerate too)
-    let degenerate = extent.is_nan() || extent <= 0.0;
-    if degenerate && n <= MAX_LEAF_PRIMS {
-        // All centroids coincide: no split helps
-        return write_leaf(nodes, bounds, first, n);
-    }
-    if depth >= SAH_MAX_DEPTH && n <= max_prims {
-        return write_leaf(nodes, bounds, first, n);
-    }
-    let by_centroid = |a: &PrimInfo, b: &PrimInfo| a.centroid()[dim].total_cmp(&b.centroid()[dim]);
+    /// For the primitives (not mesh triangles) by id: whether it is not a triangle tested
+    /// four at a time, and so costs [`COSTLY_PRIM_WEIGHT`] triangles in the SAH.
+    costly: &'a [bool],
+}
 
-    let mid = if degenerate || depth >= SAH_MAX_DEPTH {
-        // Partition primitives into equally-sized subsets
-        let mid = n / 2;
-        info.select_nth_unstable_by(mid, by_centroid);
-        mid
-    } else {
-        // Partition primitives using approximate SAH: bucket the centroids
-        let mut counts = [0usize; N_BUCKETS];
-        let mut bucket_bounds = [Bounds3::EMPTY; N_BUCKETS];
-        for pi in info.iter() {
-            let b = bucket_of(&centroid_bounds, pi.centroid(), dim);
-            counts[b] += 1;
-            bucket_bounds[b] = bucket_bounds[b].union(&pi.bounds);
+impl Build<'_> {
+    /// The SAH weight of a primitive, in triangle tests.
+    fn weight(&self, pi: &PrimInfo) -> f32 {
+        match self.costly.get(pi.index as usize) {
+            Some(true) => COSTLY_PRIM_WEIGHT,
+            _ => 1.0,
         }
-        // Compute costs for splitting after each bucket (prefix and suffix sweeps)
-        let mut cost = [0.0f32; N_BUCKETS - 1];
-        let mut below = (0usize, Bounds3::EMPTY);
-        let mut prefix = [(0usize, Bounds3::EMPTY); N_BUCKETS - 1];
-        for i in 0..N_BUCKETS - 1 {
-            below = (below.0 + counts[i], below.1.union(&bucket_bounds[i]));
-            prefix[i] = below;
-        }
-        let mut above = (0usize, Bounds3::EMPTY);
-        let inv_area = 1.0 / bounds.surface_area();
-        for i in (0..N_BUCKETS - 1).rev() {
-            above = (
-                above.0 + counts[i + 1],
-                above.1.union(&bucket_bounds[i + 1]),
-            );
-            let (c0, b0) = prefix[i];
-            cost[i] = 1.0
-                + (c0 as f32 * b0.surface_area() + above.0 as f32 * above.1.surface_area())
-                    * inv_area;
-        }
-        // Find bucket to split at that minimizes SAH metric
-        let mut min_cost = cost[0];
-        let mut min_bucket = 0;
-        for (i, &c) in cost.iter().enumerate().skip(1) {
-            if c < min_cost {
-                min_cost = c;
-                min_bucket = i;
-            }
-        }
-        // Either create leaf or split primitives at selected SAH bucket
-        let leaf_cost = n as f32 * LEAF_COST_PER_PRIM;
-        if n > max_prims || min_cost < leaf_cost {
-            let mid = partition(info, |pi| {
-                bucket_of(&centroid_bounds, pi.centroid(), dim) <= min_bucket
-            });
-            if mid == 0 || mid == n {
-                // Only reachable with non-finite input; fall back to equal counts
-                info.select_nth_unstable_by(n / 2, by_centroid);
-                n / 2
-            } else {
-                mid
-            }
-        } else {
+    }
+
+    /// pbrt-v3's `recursiveBuild` and `flattenBVHTree` in one pass over `info` (which starts at
+    /// position `first` of the whole array): partitions `info` in place and writes the subtree
+    /// into `nodes` (which starts at position `at` of the whole node array) depth-first, each
+    /// interior node followed by its first child. Returns the subtree's node count; subtrees
+    /// built in parallel leave gaps between them (see [`close_gaps`]).
+    ///
+    /// The SAH counts each primitive by its [`Build::weight`].
+    fn recursive(
+        &self,
+        info: &mut [PrimInfo],
+        first: usize,
+        depth: usize,
+        nodes: &mut [LinearNode],
+        at: usize,
+    ) -> usize {
+        let max_prims = self.max_prims;
+        let n = info.len();
+        // Compute bounds of all primitives in BVH node
+        let bounds = info
+            .iter()
+            .fold(Bounds3::EMPTY, |b, pi| b.union(&pi.bounds));
+        if n == 1 {
             return write_leaf(nodes, bounds, first, n);
         }
-    };
+        // Compute bound of primitive centroids, choose split dimension dim
+        let centroid_bounds = info
+            .iter()
+            .fold(Bounds3::EMPTY, |b, pi| b.union_point(pi.centroid()));
+        let dim = centroid_bounds.maximum_extent();
+        let extent = centroid_bounds.max[dim] - centroid_bounds.min[dim];
+        // (NaN extents count as degenerate too)
+        let degenerate = extent.is_nan() || extent <= 0.0;
+        if degenerate && n <= MAX_LEAF_PRIMS {
+            // All centroids coincide: no split helps
+            return write_leaf(nodes, bounds, first, n);
+        }
+        if depth >= SAH_MAX_DEPTH && n <= max_prims {
+            return write_leaf(nodes, bounds, first, n);
+        }
+        let by_centroid =
+            |a: &PrimInfo, b: &PrimInfo| a.centroid()[dim].total_cmp(&b.centroid()[dim]);
 
-    nodes[0] = LinearNode {
-        min: bounds.min.to_array(),
-        max: bounds.max.to_array(),
-        offset: 0,
-        n_prims: 0,
-        axis: dim as u8,
-        all_triangles: false,
-    };
-    let (left, right) = info.split_at_mut(mid);
-    if n >= PARALLEL_THRESHOLD {
-        // The first child's subtree gets all the room it could need, 2 mid - 1 nodes
-        let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
-        let second = at + 2 * mid;
-        let (l, r) = rayon::join(
-            || recursive_build(left, first, depth + 1, max_prims, left_nodes, at + 1),
-            || {
-                recursive_build(
-                    right,
-                    first + mid,
-                    depth + 1,
-                    max_prims,
-                    right_nodes,
-                    second,
-                )
-            },
-        );
-        nodes[0].offset = second as u32;
-        1 + l + r
-    } else {
-        let l = recursive_build(left, first, depth + 1, max_prims, &mut nodes[1..], at + 1);
-        let second = 1 + l;
-        nodes[0].offset = (at + second) as u32;
-        let r = recursive_build(
-            right,
-            first + mid,
-            depth + 1,
-            max_prims,
-            &mut nodes[second..],
-            at + second,
-        );
-        1 + l + r
+        let mid = if degenerate || depth >= SAH_MAX_DEPTH {
+            // Partition primitives into equally-sized subsets
+            let mid = n / 2;
+            info.select_nth_unstable_by(mid, by_centroid);
+            mid
+        } else {
+            // Partition primitives using approximate SAH: bucket the centroids
+            let mut counts = [0.0f32; N_BUCKETS];
+            let mut bucket_bounds = [Bounds3::EMPTY; N_BUCKETS];
+            let mut total_weight = 0.0;
+            for pi in info.iter() {
+                let b = bucket_of(&centroid_bounds, pi.centroid(), dim);
+                let w = self.weight(pi);
+                counts[b] += w;
+                total_weight += w;
+                bucket_bounds[b] = bucket_bounds[b].union(&pi.bounds);
+            }
+            // Compute costs for splitting after each bucket (prefix and suffix sweeps)
+            let mut cost = [0.0f32; N_BUCKETS - 1];
+            let mut below = (0.0f32, Bounds3::EMPTY);
+            let mut prefix = [(0.0f32, Bounds3::EMPTY); N_BUCKETS - 1];
+            for i in 0..N_BUCKETS - 1 {
+                below = (below.0 + counts[i], below.1.union(&bucket_bounds[i]));
+                prefix[i] = below;
+            }
+            let mut above = (0.0f32, Bounds3::EMPTY);
+            let inv_area = 1.0 / bounds.surface_area();
+            for i in (0..N_BUCKETS - 1).rev() {
+                above = (
+                    above.0 + counts[i + 1],
+                    above.1.union(&bucket_bounds[i + 1]),
+                );
+                let (c0, b0) = prefix[i];
+                cost[i] =
+                    1.0 + (c0 * b0.surface_area() + above.0 * above.1.surface_area()) * inv_area;
+            }
+            // Find bucket to split at that minimizes SAH metric
+            let mut min_cost = cost[0];
+            let mut min_bucket = 0;
+            for (i, &c) in cost.iter().enumerate().skip(1) {
+                if c < min_cost {
+                    min_cost = c;
+                    min_bucket = i;
+                }
+            }
+            // Either create leaf or split primitives at selected SAH bucket
+            let leaf_cost = total_weight * LEAF_COST_PER_PRIM;
+            if n > max_prims || min_cost < leaf_cost {
+                let mid = partition(info, |pi| {
+                    bucket_of(&centroid_bounds, pi.centroid(), dim) <= min_bucket
+                });
+                if mid == 0 || mid == n {
+                    // Only reachable with non-finite input; fall back to equal counts
+                    info.select_nth_unstable_by(n / 2, by_centroid);
+                    n / 2
+                } else {
+                    mid
+                }
+            } else {
+                return write_leaf(nodes, bounds, first, n);
+            }
+        };
+
+        nodes[0] = LinearNode {
+            min: bounds.min.to_array(),
+            max: bounds.max.to_array(),
+            offset: 0,
+            n_prims: 0,
+            axis: dim as u8,
+            all_triangles: false,
+        };
+        let (left, right) = info.split_at_mut(mid);
+        if n >= PARALLEL_THRESHOLD {
+            // The first child's subtree gets all the room it could need, 2 mid - 1 nodes
+            let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
+            let second = at + 2 * mid;
+            let (l, r) = rayon::join(
+                || self.recursive(left, first, depth + 1, left_nodes, at + 1),
+                || self.recursive(right, first + mid, depth + 1, right_nodes, second),
+            );
+            nodes[0].offset = second as u32;
+            1 + l + r
+        } else {
+            let l = self.recursive(left, first, depth + 1, &mut nodes[1..], at + 1);
+            let second = 1 + l;
+            nodes[0].offset = (at + second) as u32;
+            let r = self.recursive(
+                right,
+                first + mid,
+                depth + 1,
+                &mut nodes[second..],
+                at + second,
+            );
+            1 + l + r
+        }
     }
 }
 
@@ -1066,6 +1091,43 @@ mod tests {
         });
         eprintln!("prims tested {visits}");
         assert!(visits <= 16);
+    }
+
+    /// A small sphere on a floor of two triangles: three primitives, which the SAH would
+    /// keep in one leaf if the sphere cost no more than a triangle. Weighted, it gets a leaf
+    /// of its own, so rays that hit the floor far from it never test it.
+    #[test]
+    fn a_sphere_is_kept_out_of_the_leaves_of_triangles() {
+        let floor = vec![
+            Vec3::new(-5.0, 0.0, -5.0),
+            Vec3::new(-5.0, 0.0, 5.0),
+            Vec3::new(5.0, 0.0, 5.0),
+            Vec3::new(5.0, 0.0, -5.0),
+        ];
+        let triangles = triangles_bvh(floor, vec![0, 1, 2, 0, 2, 3]);
+        let mut prims = triangles.primitives;
+        let at = crate::geometry::Transform::translate(Vec3::new(-1.0, 0.5, 0.0));
+        let sphere = crate::shapes::Sphere::new(&at, false, 0.5, -0.5, 0.5, 360.0);
+        prims.push(Primitive {
+            shape: Shape::Sphere(Arc::new(sphere)),
+            material: super::NO_MATERIAL,
+            area_light: None,
+        });
+        let bvh = Bvh::build(prims, 4);
+        let mut sphere_tests = 0;
+        for k in 0..10 {
+            let target = Vec3::new(2.0 + 0.2 * k as f32, 0.0, 4.0 - 0.7 * k as f32);
+            let o = Vec3::new(3.0, 4.0, 0.0);
+            let mut ray = Ray::new(o, target - o);
+            bvh.traverse::<true>(&mut ray, |first, count, all_triangles, _| {
+                if !all_triangles {
+                    let refs = &bvh.refs[first as usize..][..count as usize];
+                    sphere_tests += refs.iter().filter(|&&id| id == 2).count();
+                }
+                false
+            });
+        }
+        assert_eq!(sphere_tests, 0);
     }
 
     #[test]
