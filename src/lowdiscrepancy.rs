@@ -182,13 +182,160 @@ fn scrambled_radical_inverse_in_base_dyn(base: u64, a: u64, perm: &[u16]) -> f32
         let next = a / base;
         let digit = a - next * base;
         debug_assert!(u64::from(perm[digit as usize]) < base);
-        reversed_digits = reversed_digits * base + u64::from(perm[digit as usize]);
+        reversed_digits = reversed_digits
+            .wrapping_mul(base)
+            .wrapping_add(u64::from(perm[digit as usize]));
         inv_base_n *= inv_base;
         a = next;
     }
     // The tail of permuted zero digits sums to perm[0] / (base - 1).
     let tail = inv_base * f32::from(perm[0]) / (1.0 - inv_base);
     (inv_base_n * (reversed_digits as f32 + tail)).min(ONE_MINUS_EPSILON)
+}
+
+/// How many bases, from the first, [`DigitPairs`] tabulates.
+pub const PAIRED_BASES: usize = 16;
+
+/// Most digits a `u64` has in base 3 or more.
+const MAX_DIGITS: usize = 41;
+
+/// [`scrambled_radical_inverse`] and [`radical_inverse`] two digits at a time for the first
+/// [`PAIRED_BASES`] bases but base 2, with the same values bit for bit: each base's permuted digit pairs, and the powers of the
+/// inverse base as the digit loop multiplies them up, which take that chain of multiplies off
+/// the critical path.
+#[derive(Debug)]
+pub struct DigitPairs {
+    /// For base `b` at `offsets[i]`: `b * b` entries, entry `hi * b + lo` holding
+    /// `perm[lo] * b + perm[hi]` (`lo` the less significant digit, reversed first).
+    pairs: Vec<u16>,
+    offsets: [usize; PAIRED_BASES],
+    /// `powers[i][n]`: `1.0` multiplied by `1 / b` `n` times in `f32`.
+    powers: [[f32; MAX_DIGITS + 1]; PAIRED_BASES],
+    /// `(1 / b) * perm[0] / (1 - 1 / b)`: the value of the infinite tail of zero digits.
+    tails: [f32; PAIRED_BASES],
+}
+
+impl DigitPairs {
+    /// The tables of the permutations `perms` (as from
+    /// [`compute_radical_inverse_permutations`]).
+    #[must_use]
+    pub fn new(perms: &[u16]) -> DigitPairs {
+        let mut pairs = Vec::new();
+        let mut offsets = [0; PAIRED_BASES];
+        let mut powers = [[0.0; MAX_DIGITS + 1]; PAIRED_BASES];
+        let mut tails = [0.0; PAIRED_BASES];
+        for i in 0..PAIRED_BASES {
+            let b = PRIMES[i] as usize;
+            let perm = &perms[PRIME_SUMS[i] as usize..][..b];
+            offsets[i] = pairs.len();
+            pairs.extend((0..b * b).map(|p| perm[p % b] * b as u16 + perm[p / b]));
+            let inv_base = 1.0f32 / b as f32;
+            let mut power = 1.0f32;
+            for slot in &mut powers[i] {
+                *slot = power;
+                power *= inv_base;
+            }
+            tails[i] = inv_base * f32::from(perm[0]) / (1.0 - inv_base);
+        }
+        DigitPairs {
+            pairs,
+            offsets,
+            powers,
+            tails,
+        }
+    }
+
+    /// [`scrambled_radical_inverse`]`(base_index, a, perm)`, where `perm` must be the
+    /// permutation these tables were made from.
+    #[must_use]
+    #[inline]
+    pub fn scrambled_radical_inverse(&self, base_index: usize, a: u64, perm: &[u16]) -> f32 {
+        with_paired_base!(
+            base_index,
+            scrambled,
+            (self, base_index, a, perm),
+            scrambled_radical_inverse(base_index, a, perm)
+        )
+    }
+
+    /// [`radical_inverse`]`(base_index, a)`.
+    #[must_use]
+    #[inline]
+    pub fn radical_inverse(&self, base_index: usize, a: u64) -> f32 {
+        with_paired_base!(
+            base_index,
+            plain,
+            (self, base_index, a),
+            radical_inverse(base_index, a)
+        )
+    }
+}
+
+/// `$f::<BASE>$args` for the bases [`DigitPairs`] tabulates, else `$fallback`.
+macro_rules! with_paired_base {
+    ($index:expr, $f:ident, $args:tt, $fallback:expr) => {
+        match $index {
+            // Base 2 has up to 64 digits, more than the power tables hold; its plain radical
+            // inverse is a bit reversal
+            1 => $f::<3> $args,
+            2 => $f::<5> $args,
+            3 => $f::<7> $args,
+            4 => $f::<11> $args,
+            5 => $f::<13> $args,
+            6 => $f::<17> $args,
+            7 => $f::<19> $args,
+            8 => $f::<23> $args,
+            9 => $f::<29> $args,
+            10 => $f::<31> $args,
+            11 => $f::<37> $args,
+            12 => $f::<41> $args,
+            13 => $f::<43> $args,
+            14 => $f::<47> $args,
+            15 => $f::<53> $args,
+            _ => $fallback,
+        }
+    };
+}
+use with_paired_base;
+
+/// The digits of `a` in `BASE`, mapped by `digit` and reversed, two at a time with `pair`
+/// (which maps `hi * BASE + lo` to the mapped `lo * BASE + hi`), and how many digits `a` has.
+#[inline(always)]
+fn reversed_digits<const BASE: u64>(
+    a: u64,
+    pair: impl Fn(u64) -> u64,
+    digit: impl Fn(u64) -> u64,
+) -> (u64, usize) {
+    let (mut reversed, mut digits, mut a) = (0u64, 0usize, a);
+    while a >= BASE {
+        let next = a / (BASE * BASE);
+        let p = a - next * (BASE * BASE);
+        reversed = reversed.wrapping_mul(BASE * BASE).wrapping_add(pair(p));
+        digits += 2;
+        a = next;
+    }
+    if a != 0 {
+        reversed = reversed.wrapping_mul(BASE).wrapping_add(digit(a));
+        digits += 1;
+    }
+    (reversed, digits)
+}
+
+#[inline(always)]
+fn scrambled<const BASE: u64>(t: &DigitPairs, i: usize, a: u64, perm: &[u16]) -> f32 {
+    let pairs = &t.pairs[t.offsets[i]..][..(BASE * BASE) as usize];
+    let (reversed, digits) = reversed_digits::<BASE>(
+        a,
+        |p| u64::from(pairs[p as usize]),
+        |d| u64::from(perm[d as usize]),
+    );
+    (t.powers[i][digits] * (reversed as f32 + t.tails[i])).min(ONE_MINUS_EPSILON)
+}
+
+#[inline(always)]
+fn plain<const BASE: u64>(t: &DigitPairs, i: usize, a: u64) -> f32 {
+    let (reversed, digits) = reversed_digits::<BASE>(a, |p| p % BASE * BASE + p / BASE, |d| d);
+    (reversed as f32 * t.powers[i][digits]).min(ONE_MINUS_EPSILON)
 }
 
 /// One random digit permutation per prime base (the first 1000 primes), concatenated; the
@@ -624,6 +771,42 @@ pub fn sobol_interval_to_index(log2_resolution: u32, frame: u64, p: IVec2) -> u6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The paired tables give the digit loop's value bit for bit: small and random indices,
+    /// powers of the base and their neighbours (where the digit count changes), the largest
+    /// index, and bases past the tables.
+    #[test]
+    fn digit_pairs_match_the_digit_loop() {
+        let perms = compute_radical_inverse_permutations(&mut Rng::with_sequence(3));
+        let pairs = DigitPairs::new(&perms);
+        let mut rng = Rng::with_sequence(11);
+        for i in 0..PAIRED_BASES + 3 {
+            let perm = &perms[prime_sum(i) as usize..];
+            let plain = |a| (radical_inverse(i, a), pairs.radical_inverse(i, a));
+            let b = u64::from(prime(i));
+            let mut indices: Vec<u64> = (0..3000).collect();
+            indices.extend(
+                (0..3000).map(|_| u64::from(rng.uniform_u32()) << (rng.uniform_u32() % 33)),
+            );
+            let mut power = b;
+            while let Some(next) = power.checked_mul(b) {
+                indices.extend([power - 1, power, power + 1]);
+                power = next;
+            }
+            indices.push(u64::MAX);
+            for a in indices {
+                let expected = scrambled_radical_inverse(i, a, perm);
+                let got = pairs.scrambled_radical_inverse(i, a, perm);
+                assert_eq!(got.to_bits(), expected.to_bits(), "base {b}, index {a}");
+                let (expected, got) = plain(a);
+                assert_eq!(
+                    got.to_bits(),
+                    expected.to_bits(),
+                    "plain, base {b}, index {a}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn skips_advance_the_generator_as_the_fills_do() {

@@ -19,11 +19,11 @@
 //! not ported: the Whitted integrator does not request them (their dimensions are still
 //! skipped the way pbrt-v3's global samplers skip them, see [`GlobalState`]).
 
-use crate::lowdiscrepancy::{compute_radical_inverse_permutations, prime_sum};
+use crate::lowdiscrepancy::{compute_radical_inverse_permutations, prime_sum, DigitPairs};
 use crate::lowdiscrepancy::{
-    inverse_radical_inverse, radical_inverse, sample_generator_matrix, scrambled_radical_inverse,
-    shuffle, skip_02_samples, skip_shuffle, sobol_2d, sobol_sample, van_der_corput,
-    SobolIntervalToIndex, C_MAX_MIN_DIST, NUM_SOBOL_DIMENSIONS, PRIME_TABLE_SIZE,
+    inverse_radical_inverse, radical_inverse, sample_generator_matrix, shuffle, skip_02_samples,
+    skip_shuffle, sobol_2d, sobol_sample, van_der_corput, SobolIntervalToIndex, C_MAX_MIN_DIST,
+    NUM_SOBOL_DIMENSIONS, PRIME_TABLE_SIZE,
 };
 use crate::rng::{mix_seed, splitmix64, Rng, ONE_MINUS_EPSILON};
 use glam::{IVec2, Vec2};
@@ -853,6 +853,8 @@ const HALTON_MAX_RESOLUTION: i32 = 128;
 pub struct HaltonSampler {
     global: GlobalState,
     permutations: Arc<[u16]>,
+    /// The permutations' digit pairs, for the first dimensions' radical inverses.
+    digit_pairs: Arc<DigitPairs>,
     base_scales: [i64; 2],
     base_exponents: [u32; 2],
     sample_stride: i64,
@@ -886,15 +888,22 @@ fn multiplicative_inverse(a: i64, n: i64) -> i64 {
     modulo(x, n)
 }
 
-/// The Halton digit permutations: pbrt-v3's (from a default [`Rng`]) for seed 0, shared by
-/// all samplers; otherwise drawn from a generator on a seed-derived sequence.
-fn halton_permutations(seed: u64) -> Arc<[u16]> {
-    static PBRT: OnceLock<Arc<[u16]>> = OnceLock::new();
+/// The Halton digit permutations and their digit pairs: pbrt-v3's (from a default [`Rng`])
+/// for seed 0, shared by all samplers; otherwise drawn from a generator on a seed-derived
+/// sequence.
+fn halton_permutations(seed: u64) -> (Arc<[u16]>, Arc<DigitPairs>) {
+    fn with_pairs(perms: Vec<u16>) -> (Arc<[u16]>, Arc<DigitPairs>) {
+        let pairs = Arc::new(DigitPairs::new(&perms));
+        (perms.into(), pairs)
+    }
+    static PBRT: OnceLock<(Arc<[u16]>, Arc<DigitPairs>)> = OnceLock::new();
     if seed == 0 {
-        PBRT.get_or_init(|| compute_radical_inverse_permutations(&mut Rng::new()).into())
+        PBRT.get_or_init(|| with_pairs(compute_radical_inverse_permutations(&mut Rng::new())))
             .clone()
     } else {
-        compute_radical_inverse_permutations(&mut Rng::with_sequence(splitmix64(seed))).into()
+        with_pairs(compute_radical_inverse_permutations(
+            &mut Rng::with_sequence(splitmix64(seed)),
+        ))
     }
 }
 
@@ -918,9 +927,11 @@ impl HaltonSampler {
             multiplicative_inverse(base_scales[1], base_scales[0]),
             multiplicative_inverse(base_scales[0], base_scales[1]),
         ];
+        let (permutations, digit_pairs) = halton_permutations(seed);
         HaltonSampler {
             global: GlobalState::new(spp),
-            permutations: halton_permutations(seed),
+            permutations,
+            digit_pairs,
             base_scales,
             base_exponents,
             sample_stride,
@@ -967,7 +978,9 @@ impl HaltonSampler {
         }
         match dim {
             0 => radical_inverse(0, index >> self.base_exponents[0]),
-            1 => radical_inverse(1, index / self.base_scales[1] as u64),
+            1 => self
+                .digit_pairs
+                .radical_inverse(1, index / self.base_scales[1] as u64),
             _ => {
                 let dim = if dim < PRIME_TABLE_SIZE {
                     dim
@@ -975,7 +988,8 @@ impl HaltonSampler {
                     2 + (dim - 2) % (PRIME_TABLE_SIZE - 2)
                 };
                 let start = prime_sum(dim) as usize;
-                scrambled_radical_inverse(dim, index, &self.permutations[start..])
+                let perm = &self.permutations[start..];
+                self.digit_pairs.scrambled_radical_inverse(dim, index, perm)
             }
         }
     }
