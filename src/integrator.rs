@@ -96,6 +96,21 @@ pub fn tiles(bounds: Bounds2i) -> Vec<Bounds2i> {
     out
 }
 
+/// At most how many sampler dimensions one camera sample of [`Whitted`] reads: the
+/// camera's five, then at each hit two per light and, above the last depth, two each for
+/// the specular reflection and transmission, each of which may follow a ray one level
+/// deeper when some material is specular.
+#[must_use]
+pub fn whitted_dimensions(max_depth: i32, lights: usize, specular: bool) -> usize {
+    let per_hit = lights.saturating_mul(2).saturating_add(4);
+    let hits = if specular {
+        (1usize << max_depth.clamp(1, 24)) - 1
+    } else {
+        1
+    };
+    hits.saturating_mul(per_hit).saturating_add(5)
+}
+
 /// Renders the setup's scene into its film.
 pub fn render(setup: &mut RenderSetup, progress: &Progress) -> RenderStats {
     render_with_partial(setup, progress, Duration::MAX, &mut |_| {})
@@ -112,6 +127,12 @@ pub fn render_with_partial(
     every: Duration,
     write: &mut (dyn FnMut(&Film) + Send),
 ) -> RenderStats {
+    let dims = whitted_dimensions(
+        setup.whitted.max_depth,
+        setup.scene.lights.len(),
+        setup.needs.specular,
+    );
+    setup.sampler.reserve_dimensions(dims);
     let sample_bounds = setup.film.sample_bounds();
     let tiles = tiles(sample_bounds);
     progress.tiles_total.store(tiles.len(), Ordering::Relaxed);

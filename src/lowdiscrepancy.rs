@@ -338,16 +338,19 @@ fn plain<const BASE: u64>(t: &DigitPairs, i: usize, a: u64) -> f32 {
     (reversed as f32 * t.powers[i][digits]).min(ONE_MINUS_EPSILON)
 }
 
-/// One random digit permutation per prime base (the first 1000 primes), concatenated; the
-/// permutation for base index `i` starts at `prime_sum(i)`.
+/// One random digit permutation per prime base for the first `bases` primes (at most 1000),
+/// concatenated; the permutation for base index `i` starts at `prime_sum(i)`. Base `i`'s
+/// permutation depends only on the ones before it, so fewer bases give a prefix of the
+/// whole table.
 ///
-/// pbrt-v3's Halton sampler calls this with a default-constructed [`Rng`].
+/// pbrt-v3's Halton sampler calls this with a default-constructed [`Rng`] for all 1000.
 #[must_use]
-pub fn compute_radical_inverse_permutations(rng: &mut Rng) -> Vec<u16> {
-    let total = (PRIME_SUMS[PRIME_TABLE_SIZE - 1] + PRIMES[PRIME_TABLE_SIZE - 1]) as usize;
+pub fn compute_radical_inverse_permutations(rng: &mut Rng, bases: usize) -> Vec<u16> {
+    let bases = bases.min(PRIME_TABLE_SIZE);
+    let total = PRIMES[..bases].iter().map(|&p| p as usize).sum();
     let mut perms = vec![0u16; total];
     let mut offset = 0;
-    for &p in &PRIMES[..PRIME_TABLE_SIZE] {
+    for &p in &PRIMES[..bases] {
         let p = p as usize;
         let perm = &mut perms[offset..offset + p];
         for (j, d) in perm.iter_mut().enumerate() {
@@ -777,7 +780,8 @@ mod tests {
     /// index, and bases past the tables.
     #[test]
     fn digit_pairs_match_the_digit_loop() {
-        let perms = compute_radical_inverse_permutations(&mut Rng::with_sequence(3));
+        let perms =
+            compute_radical_inverse_permutations(&mut Rng::with_sequence(3), PRIME_TABLE_SIZE);
         let pairs = DigitPairs::new(&perms);
         let mut rng = Rng::with_sequence(11);
         for i in 0..PAIRED_BASES + 3 {
@@ -882,7 +886,7 @@ mod tests {
 
     #[test]
     fn permutations_are_permutations() {
-        let perms = compute_radical_inverse_permutations(&mut Rng::new());
+        let perms = compute_radical_inverse_permutations(&mut Rng::new(), PRIME_TABLE_SIZE);
         assert_eq!(perms.len(), 3674994 + 7919);
         for i in [0, 1, 2, 17, 500, 999] {
             let p = prime(i) as usize;
@@ -894,7 +898,15 @@ mod tests {
             }
         }
         // Deterministic for a given generator state.
-        assert_eq!(perms, compute_radical_inverse_permutations(&mut Rng::new()));
+        assert_eq!(
+            perms,
+            compute_radical_inverse_permutations(&mut Rng::new(), PRIME_TABLE_SIZE)
+        );
+        // Fewer bases give the start of the table.
+        for bases in [0, 1, 16, 191, 999] {
+            let prefix = compute_radical_inverse_permutations(&mut Rng::new(), bases);
+            assert_eq!(prefix, perms[..prime_sum(bases) as usize], "{bases} bases");
+        }
     }
 
     #[test]
@@ -904,7 +916,7 @@ mod tests {
         let first = rng.uniform_u32_below(2) as usize;
         let mut expected = [0u16, 1];
         expected.swap(0, first);
-        let perms = compute_radical_inverse_permutations(&mut Rng::new());
+        let perms = compute_radical_inverse_permutations(&mut Rng::new(), 1);
         assert_eq!(&perms[..2], &expected);
     }
 

@@ -19,7 +19,9 @@
 //! not ported: the Whitted integrator does not request them (their dimensions are still
 //! skipped the way pbrt-v3's global samplers skip them, see [`GlobalState`]).
 
-use crate::lowdiscrepancy::{compute_radical_inverse_permutations, prime_sum, DigitPairs};
+use crate::lowdiscrepancy::{
+    compute_radical_inverse_permutations, prime_sum, DigitPairs, PAIRED_BASES,
+};
 use crate::lowdiscrepancy::{
     inverse_radical_inverse, radical_inverse, sample_generator_matrix, shuffle, skip_02_samples,
     skip_shuffle, sobol_2d, sobol_sample, van_der_corput, SobolIntervalToIndex, C_MAX_MIN_DIST,
@@ -254,6 +256,24 @@ impl Sampler {
             Sampler::ZeroTwo(s) => s.pixel.spp,
             Sampler::MaxMinDist(s) => s.pixel.spp,
         }
+    }
+
+    /// Prepares for camera samples that read at most `dims` dimensions each (more still
+    /// work, only slower to set up): the Halton sampler makes only the digit permutations
+    /// those need.
+    pub fn reserve_dimensions(&mut self, dims: usize) {
+        if let Sampler::Halton(s) = self {
+            if s.tables.bases < dims.min(PRIME_TABLE_SIZE) {
+                s.tables = Arc::new(HaltonTables::new(s.tables.seed, dims));
+            }
+        }
+    }
+
+    /// Whether a dimension past those reserved with [`Sampler::reserve_dimensions`] was asked
+    /// for, so that the Halton sampler had to make all its permutations.
+    #[must_use]
+    pub fn read_past_reserve(&self) -> bool {
+        matches!(self, Sampler::Halton(s) if s.tables.all.get().is_some())
     }
 
     /// pbrt-v3's `Sampler::Clone(seed)`: an independent copy for one tile.
@@ -852,9 +872,7 @@ const HALTON_MAX_RESOLUTION: i32 = 128;
 #[derive(Clone, Debug)]
 pub struct HaltonSampler {
     global: GlobalState,
-    permutations: Arc<[u16]>,
-    /// The permutations' digit pairs, for the first dimensions' radical inverses.
-    digit_pairs: Arc<DigitPairs>,
+    tables: Arc<HaltonTables>,
     base_scales: [i64; 2],
     base_exponents: [u32; 2],
     sample_stride: i64,
@@ -888,22 +906,54 @@ fn multiplicative_inverse(a: i64, n: i64) -> i64 {
     modulo(x, n)
 }
 
-/// The Halton digit permutations and their digit pairs: pbrt-v3's (from a default [`Rng`])
-/// for seed 0, shared by all samplers; otherwise drawn from a generator on a seed-derived
-/// sequence.
-fn halton_permutations(seed: u64) -> (Arc<[u16]>, Arc<DigitPairs>) {
-    fn with_pairs(perms: Vec<u16>) -> (Arc<[u16]>, Arc<DigitPairs>) {
-        let pairs = Arc::new(DigitPairs::new(&perms));
-        (perms.into(), pairs)
+/// The Halton digit permutations: pbrt-v3's (from a default [`Rng`]) for seed 0, otherwise
+/// drawn from a generator on a seed-derived sequence.
+///
+/// pbrt-v3 makes all 1000 bases' (3.7 million digits, about 20 ms), but a scene reads only
+/// as many dimensions as its integrator can ask for, often a dozen. So they are made for the
+/// first `bases` bases, a prefix of the whole table, with the others made (all at once, and
+/// only once) if a dimension past those is asked for.
+#[derive(Debug)]
+struct HaltonTables {
+    seed: u64,
+    bases: usize,
+    prefix: Vec<u16>,
+    /// The prefix's digit pairs, for the first dimensions' radical inverses.
+    pairs: DigitPairs,
+    all: OnceLock<Vec<u16>>,
+}
+
+impl HaltonTables {
+    fn new(seed: u64, bases: usize) -> HaltonTables {
+        let bases = bases.clamp(PAIRED_BASES, PRIME_TABLE_SIZE);
+        let prefix = compute_radical_inverse_permutations(&mut Self::rng(seed), bases);
+        HaltonTables {
+            seed,
+            bases,
+            pairs: DigitPairs::new(&prefix),
+            prefix,
+            all: OnceLock::new(),
+        }
     }
-    static PBRT: OnceLock<(Arc<[u16]>, Arc<DigitPairs>)> = OnceLock::new();
-    if seed == 0 {
-        PBRT.get_or_init(|| with_pairs(compute_radical_inverse_permutations(&mut Rng::new())))
-            .clone()
-    } else {
-        with_pairs(compute_radical_inverse_permutations(
-            &mut Rng::with_sequence(splitmix64(seed)),
-        ))
+
+    fn rng(seed: u64) -> Rng {
+        if seed == 0 {
+            Rng::new()
+        } else {
+            Rng::with_sequence(splitmix64(seed))
+        }
+    }
+
+    /// A table holding the permutation of base index `dim` (at `prime_sum(dim)`).
+    #[inline]
+    fn permutations(&self, dim: usize) -> &[u16] {
+        if dim < self.bases {
+            &self.prefix
+        } else {
+            self.all.get_or_init(|| {
+                compute_radical_inverse_permutations(&mut Self::rng(self.seed), PRIME_TABLE_SIZE)
+            })
+        }
     }
 }
 
@@ -927,11 +977,9 @@ impl HaltonSampler {
             multiplicative_inverse(base_scales[1], base_scales[0]),
             multiplicative_inverse(base_scales[0], base_scales[1]),
         ];
-        let (permutations, digit_pairs) = halton_permutations(seed);
         HaltonSampler {
             global: GlobalState::new(spp),
-            permutations,
-            digit_pairs,
+            tables: Arc::new(HaltonTables::new(seed, 0)),
             base_scales,
             base_exponents,
             sample_stride,
@@ -979,7 +1027,8 @@ impl HaltonSampler {
         match dim {
             0 => radical_inverse(0, index >> self.base_exponents[0]),
             1 => self
-                .digit_pairs
+                .tables
+                .pairs
                 .radical_inverse(1, index / self.base_scales[1] as u64),
             _ => {
                 let dim = if dim < PRIME_TABLE_SIZE {
@@ -988,8 +1037,10 @@ impl HaltonSampler {
                     2 + (dim - 2) % (PRIME_TABLE_SIZE - 2)
                 };
                 let start = prime_sum(dim) as usize;
-                let perm = &self.permutations[start..];
-                self.digit_pairs.scrambled_radical_inverse(dim, index, perm)
+                let perm = &self.tables.permutations(dim)[start..];
+                self.tables
+                    .pairs
+                    .scrambled_radical_inverse(dim, index, perm)
             }
         }
     }
@@ -1222,12 +1273,45 @@ mod tests {
         }
     }
 
+    /// Samples from permutations made for the first bases only are those from all of them,
+    /// in the reserved dimensions and past them (where the rest are made when first read).
+    #[test]
+    fn halton_reserved_dimensions_give_the_same_samples() {
+        let res = IVec2::new(40, 30);
+        let (mut reserved, _) = Sampler::halton(4, IVec2::ZERO, res, false, 0);
+        reserved.reserve_dimensions(40);
+        let (mut all, _) = Sampler::halton(4, IVec2::ZERO, res, false, 0);
+        all.reserve_dimensions(PRIME_TABLE_SIZE);
+        let (Sampler::Halton(r), Sampler::Halton(a)) = (&reserved, &all) else {
+            unreachable!()
+        };
+        assert_eq!(r.tables.bases, 40);
+        for index in [0, 1, 7, 1234, 98765] {
+            for dim in 0..40 {
+                assert_eq!(
+                    r.sample_dimension(index, dim),
+                    a.sample_dimension(index, dim)
+                );
+            }
+        }
+        assert!(!reserved.read_past_reserve());
+        for index in [0, 1, 7, 1234, 98765] {
+            for dim in (40..1200).step_by(7) {
+                assert_eq!(
+                    r.sample_dimension(index, dim),
+                    a.sample_dimension(index, dim)
+                );
+            }
+        }
+        assert!(reserved.read_past_reserve());
+    }
+
     #[test]
     fn halton_camera_samples_match_radical_inverses() {
         // 256x256 image: pbrt-v3 scales base 2 to 128 = 2^7 and base 3 to 243 = 3^5, so the
         // stride is 31104 and pixel (0,0) takes global indices i * 31104.
         let (s, _) = Sampler::halton(16, IVec2::ZERO, IVec2::splat(256), false, 0);
-        let perms = compute_radical_inverse_permutations(&mut Rng::new());
+        let perms = compute_radical_inverse_permutations(&mut Rng::new(), PRIME_TABLE_SIZE);
         let mut t = s.clone_seeded(0);
         t.start_pixel(IVec2::ZERO);
         for i in 0..16u64 {

@@ -201,6 +201,24 @@ fn every_light_material_and_sampler_is_exact() {
     }
 }
 
+/// Whitted's bound on the dimensions a camera sample reads holds where they run deepest:
+/// seven lights, and glass and mirror spheres that send rays down to the last depth. The
+/// Halton sampler makes only the permutations of those dimensions, and would make the rest
+/// if a dimension past them were read.
+#[test]
+fn whitted_reads_no_dimension_past_its_bound() {
+    let mut setup = load_str(&kitchen_sink("halton"));
+    let dims = integrator::whitted_dimensions(
+        setup.whitted.max_depth,
+        setup.scene.lights.len(),
+        setup.needs.specular,
+    );
+    assert!(dims > 100 && dims < 1000, "{dims}");
+    let stats = integrator::render(&mut setup, &Progress::default());
+    assert!(stats.reflection_rays > 0 && stats.transmission_rays > 0);
+    assert!(!setup.sampler.read_past_reserve());
+}
+
 #[test]
 fn analysis_finds_what_a_scene_uses() {
     let k = load_str(&kitchen_sink("halton")).needs;
