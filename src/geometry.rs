@@ -433,7 +433,8 @@ impl Transform {
         glam::Mat3::from_mat4(self.m).determinant() < 0.0
     }
 
-    /// Applies the transform to a point, dividing by the homogeneous weight when it is not 1.
+    /// Applies the transform to a point, dividing by the homogeneous weight when it is not 1
+    /// (as pbrt-v3 divides points and vectors: by multiplying with the reciprocal).
     #[must_use]
     #[inline]
     pub fn point(&self, p: Vec3) -> Vec3 {
@@ -441,7 +442,7 @@ impl Transform {
         if r.w == 1.0 {
             r.truncate()
         } else {
-            r.truncate() / r.w
+            r.truncate() * r.w.recip()
         }
     }
 

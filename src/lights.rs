@@ -284,7 +284,7 @@ impl Light {
                 }
                 Some(LightLiSample {
                     li: pl.intensity / d2,
-                    wi: (pl.p_light - reference.p) / d2.sqrt(),
+                    wi: (pl.p_light - reference.p) * d2.sqrt().recip(),
                     pdf: 1.0,
                     vis: VisibilityTester {
                         p0: *reference,
@@ -297,7 +297,7 @@ impl Light {
                 if d2 == 0.0 {
                     return None;
                 }
-                let wi = (sl.p_light - reference.p) / d2.sqrt();
+                let wi = (sl.p_light - reference.p) * d2.sqrt().recip();
                 Some(LightLiSample {
                     li: sl.intensity * sl.falloff(-wi) / d2,
                     wi,

@@ -91,7 +91,7 @@ impl Disk {
         let r_hit = (p.x * p.x + p.y * p.y).sqrt();
         let v = 1.0 - (r_hit - self.inner_radius) / (self.radius - self.inner_radius);
         let dpdu = Vec3::new(-self.phi_max * p.y, self.phi_max * p.x, 0.0);
-        let mut dpdv = Vec3::new(p.x, p.y, 0.0) * (self.inner_radius - self.radius) / r_hit;
+        let mut dpdv = Vec3::new(p.x, p.y, 0.0) * (self.inner_radius - self.radius) * r_hit.recip();
         if !dpdv.is_finite() || dpdv.cross(dpdu).length_squared() == 0.0 {
             // At the centre the parameterization is singular; any radial direction will do
             dpdv = Vec3::new(self.inner_radius - self.radius, 0.0, 0.0);
