@@ -111,6 +111,37 @@ impl Prim<'_> {
 /// Where a grouped triangle's vertices are: its group in [`Bvh::groups`] and its lane.
 type GroupLane = (usize, usize);
 
+/// What [`Bvh::make_groups`] needs from [`Bvh::classify_leaves`].
+#[derive(Default)]
+struct PendingGroups {
+    /// The sizes of the leaves that become groups, in order.
+    leaves: Vec<u8>,
+    /// Their triangles' ids in leaf order, each followed, for a mesh without per-vertex data
+    /// (which may give up its own), by its three vertex indices. In chunks, each freed as
+    /// soon as its groups are made.
+    chunks: Vec<Vec<u32>>,
+    n_groups: usize,
+    /// The meshes that give up their positions once the groups are made.
+    shed: Vec<bool>,
+}
+
+impl PendingGroups {
+    /// 32 MiB: big enough that the system allocator maps each chunk on its own and gives the
+    /// memory back as soon as it is freed (smaller blocks would stay in its heap).
+    const CHUNK: usize = 1 << 23;
+
+    fn push(&mut self, values: &[u32]) {
+        let room = |c: &Vec<u32>| c.len() + values.len() <= Self::CHUNK;
+        if !self.chunks.last().is_some_and(room) {
+            self.chunks.push(Vec::with_capacity(Self::CHUNK));
+        }
+        self.chunks
+            .last_mut()
+            .expect("just made")
+            .extend_from_slice(values);
+    }
+}
+
 /// pbrt-v3's `LinearBVHNode`: a leaf's first primitive and count, or an interior node's
 /// second child (the first follows it directly) and split axis.
 #[derive(Clone, Copy, Debug, Default)]
@@ -257,37 +288,38 @@ impl Bvh {
         let mut nodes = Vec::with_capacity(count);
         close_gaps(sparse, 0, &mut nodes);
         drop(room);
-        bvh.fill_leaves(&mut nodes, order);
+        let pending = bvh.classify_leaves(&mut nodes, order);
         bvh.nodes = Vec::with_capacity(nodes.len() / 7);
         bvh.root = Some(wide::wide_nodes(&nodes, 0, &mut bvh.nodes));
         bvh.bounds = Bounds3 {
             min: Vec3::from(nodes[0].min),
             max: Vec3::from(nodes[0].max),
         };
+        // The binary nodes go before the groups are made, which lowers the peak
         #[cfg(test)]
         {
             bvh.binary = nodes;
         }
+        #[cfg(not(test))]
+        drop(nodes);
+        bvh.make_groups(pending);
         bvh
     }
 
     /// Gives the leaves of `nodes` their primitives, `order` holding their ids leaf by leaf:
-    /// leaves made only of triangles that [`Prim::groupable_vertices`] copy those vertices
-    /// into [`Bvh::groups`], the others list their ids in [`Bvh::refs`].
+    /// leaves made only of triangles that [`Prim::groupable_vertices`] take their first group
+    /// in [`Bvh::groups`] (made later by [`Bvh::make_groups`]), the others list their ids in
+    /// [`Bvh::refs`].
     ///
-    /// A mesh all of whose triangles went into groups, and which has no per-vertex normals,
+    /// A mesh all of whose triangles go into groups, and which has no per-vertex normals,
     /// tangents or uvs, then gives up its own vertex arrays: hits on it are shaded from the
-    /// groups' copy. To keep the peak low, the leaves' vertex indices are first gathered in
-    /// chunks, so the meshes' index arrays can go before the groups are made, and each chunk
-    /// goes as soon as its groups are.
-    fn fill_leaves(&mut self, nodes: &mut [LinearNode], order: Vec<u32>) {
-        // 32 MiB: big enough that the system allocator maps each chunk on its own and gives
-        // the memory back as soon as it is freed (smaller blocks would stay in its heap)
-        const CHUNK: usize = 1 << 21;
+    /// groups' copy. To keep the peak low, the vertex indices of such meshes' grouped
+    /// triangles are gathered with the ids, so the meshes' index arrays can go now, before
+    /// the groups are made (other meshes keep theirs, which the groups read).
+    fn classify_leaves(&mut self, nodes: &mut [LinearNode], order: Vec<u32>) -> PendingGroups {
         let mut mesh_in_refs = vec![false; self.meshes.len()];
-        let (mut chunks, mut refs, mut n_groups) = (Vec::new(), Vec::new(), 0);
-        let mut chunk: Vec<[u32; 4]> = Vec::new();
-        let mut next = 0;
+        let mut pending = PendingGroups::default();
+        let (mut refs, mut next) = (Vec::new(), 0);
         for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
             // Leaves cover `order` in sequence, in the nodes' depth-first order
             debug_assert_eq!(node.offset as usize, next);
@@ -298,16 +330,21 @@ impl Bvh {
                 .all(|&id| self.prim(id).groupable_vertices().is_some())
             {
                 node.all_triangles = true;
-                n_groups += leaf.len().div_ceil(4);
+                node.offset = pending.n_groups as u32;
+                pending.n_groups += leaf.len().div_ceil(4);
+                pending.leaves.push(node.n_prims as u8);
                 for &id in leaf {
-                    let [a, b, c] = match self.prim(id) {
-                        Prim::MeshTriangle(t) => t.mesh.vertex_indices(t.index).map(|i| i as u32),
-                        Prim::One(_) => [0; 3],
-                    };
-                    if chunk.len() == CHUNK {
-                        chunks.push(std::mem::replace(&mut chunk, Vec::with_capacity(CHUNK)));
+                    match self
+                        .mesh_index(id)
+                        .filter(|&m| self.meshes[m].mesh.is_plain())
+                    {
+                        Some(m) => {
+                            let t = self.meshes[m].mesh.vertex_indices(id - self.mesh_first[m]);
+                            let [a, b, c] = t.map(|i| i as u32);
+                            pending.push(&[id, a, b, c]);
+                        }
+                        None => pending.push(&[id]),
                     }
-                    chunk.push([id, a, b, c]);
                 }
             } else {
                 node.offset = refs.len() as u32;
@@ -319,41 +356,61 @@ impl Bvh {
                 }
             }
         }
-        chunks.push(chunk);
         drop(order);
         self.refs = refs;
         // The meshes whose vertices will live in the groups alone give up their indices now
-        let mut shed = vec![false; self.meshes.len()];
-        for ((m, shed), in_refs) in self.meshes.iter_mut().zip(&mut shed).zip(mesh_in_refs) {
-            let plain = m.mesh.n.is_none() && m.mesh.s.is_none() && m.mesh.uv.is_none();
+        pending.shed = vec![false; self.meshes.len()];
+        let meshes = self
+            .meshes
+            .iter_mut()
+            .zip(&mut pending.shed)
+            .zip(mesh_in_refs);
+        for ((m, shed), in_refs) in meshes {
+            let plain = m.mesh.is_plain();
             if let Some(mesh) = Arc::get_mut(&mut m.mesh).filter(|_| plain && !in_refs) {
                 mesh.indices = Vec::new();
                 *shed = true;
             }
         }
-        let mut entries = chunks.into_iter().flatten();
-        let mut groups = Vec::with_capacity(n_groups);
-        for node in nodes.iter_mut().filter(|n| n.all_triangles) {
-            node.offset = groups.len() as u32;
-            let mut left = node.n_prims as usize;
+        pending
+    }
+
+    /// Makes the groups of the leaves [`Bvh::classify_leaves`] found, then lets the meshes
+    /// it chose give up their positions.
+    fn make_groups(&mut self, pending: PendingGroups) {
+        let mut stream = pending.chunks.into_iter().flatten();
+        let mut next = || {
+            stream
+                .next()
+                .expect("classify_leaves wrote every grouped triangle")
+        };
+        let mut groups = Vec::with_capacity(pending.n_groups);
+        for count in pending.leaves {
+            let mut left = usize::from(count);
             while left > 0 {
                 let lanes = left.min(4);
                 left -= lanes;
                 let mut tris = [[Vec3::ZERO; 3]; 4];
                 let mut ids = [0; 4];
                 for (tri, id) in tris.iter_mut().zip(&mut ids).take(lanes) {
-                    let [prim, a, b, c] = entries.next().expect("one entry per grouped triangle");
-                    *id = prim;
-                    *tri = match self.mesh_index(prim) {
-                        Some(m) => [a, b, c].map(|i| self.meshes[m].mesh.p[i as usize]),
-                        None => self.prim(prim).groupable_vertices().expect("checked above"),
+                    *id = next();
+                    *tri = match self.mesh_index(*id) {
+                        Some(m) if self.meshes[m].mesh.is_plain() => {
+                            [next(), next(), next()].map(|i| self.meshes[m].mesh.p[i as usize])
+                        }
+                        _ => self.prim(*id).groupable_vertices().expect("checked above"),
                     };
                 }
                 groups.push(TriGroup::new(&tris[..lanes], &ids[..lanes]));
             }
         }
         self.groups = groups;
-        for (m, _) in self.meshes.iter_mut().zip(shed).filter(|(_, shed)| *shed) {
+        for (m, _) in self
+            .meshes
+            .iter_mut()
+            .zip(pending.shed)
+            .filter(|(_, shed)| *shed)
+        {
             if let Some(mesh) = Arc::get_mut(&mut m.mesh) {
                 mesh.p = Vec::new();
             }

@@ -71,6 +71,13 @@ impl TriangleMesh {
         self.indices.len() / 3
     }
 
+    /// Whether the mesh has no per-vertex normals, tangents or uvs: its triangles' shading
+    /// reads only their positions.
+    #[must_use]
+    pub fn is_plain(&self) -> bool {
+        self.n.is_none() && self.s.is_none() && self.uv.is_none()
+    }
+
     /// Vertex indices of triangle `i`.
     #[inline(always)]
     pub(crate) fn vertex_indices(&self, i: u32) -> [usize; 3] {
@@ -216,7 +223,7 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         lean: bool,
     ) -> SurfaceInteraction {
         let mesh = &*self.mesh;
-        let v = if mesh.n.is_none() && mesh.s.is_none() && mesh.uv.is_none() {
+        let v = if mesh.is_plain() {
             [0; 3]
         } else {
             mesh.vertex_indices(self.index)
