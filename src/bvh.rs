@@ -283,8 +283,10 @@ impl Bvh {
             costly: &costly,
         };
         let count = build.recursive(&mut info, 0, 0, sparse, 0);
-        let order: Vec<u32> = info.iter().map(|pi| pi.index).collect();
-        drop(info);
+        // Collected in place into the records' allocation (Rust reuses it), whose tail the
+        // shrink then returns, so the ids never sit beside all the records
+        let mut order: Vec<u32> = info.into_iter().map(|pi| pi.index).collect();
+        order.shrink_to_fit();
         let mut nodes = Vec::with_capacity(count);
         close_gaps(sparse, 0, &mut nodes);
         drop(room);
