@@ -200,9 +200,9 @@ pub const PAIRED_BASES: usize = 16;
 const MAX_DIGITS: usize = 41;
 
 /// [`scrambled_radical_inverse`] and [`radical_inverse`] two digits at a time for the first
-/// [`PAIRED_BASES`] bases but base 2, with the same values bit for bit: each base's permuted digit pairs, and the powers of the
-/// inverse base as the digit loop multiplies them up, which take that chain of multiplies off
-/// the critical path.
+/// [`PAIRED_BASES`] bases but base 2, with the same values bit for bit: each base's permuted
+/// digit pairs, and the powers of the inverse base as the digit loop multiplies them up,
+/// which take that chain of multiplies off the critical path.
 #[derive(Debug)]
 pub struct DigitPairs {
     /// For base `b` at `offsets[i]`: `b * b` entries, entry `hi * b + lo` holding
