@@ -2,6 +2,8 @@
 //! of sample counts, records wall time (parse, build and render, as pbrt-v3's manifest times
 //! are), rays per second and relMSE against a reference image, and prints a table; optionally
 //! writes CSV and an SVG plot of error against time, with pbrt-v3's points from its manifest.
+//! With `--equal-time` it also renders, for each of pbrt-v3's points, as many samples as fit
+//! in pbrt-v3's wall time, and compares the two errors.
 //!
 //! `pbrt-rs bench-switches SCENE...`: what each switch of [`crate::skip`] saves. Renders each
 //! scene with every switch on, with each one off in turn, and with all off, best of N runs
@@ -40,29 +42,190 @@ pub fn run(
     spps: &[u32],
     seed: u64,
 ) -> Result<Vec<BenchPoint>, String> {
-    let mut out = Vec::new();
-    for &spp in spps {
-        let start = Instant::now();
-        let options = Options {
-            spp: Some(spp),
-            seed,
-            outfile: Some(PathBuf::from("bench.exr")),
-            ..Default::default()
+    spps.iter()
+        .map(|&spp| render_point(scene, reference, spp, seed))
+        .collect()
+}
+
+/// Renders `scene` once with `spp` samples per pixel, timing the whole run (loading
+/// included), and measures the image against `reference`. The point records the count the
+/// sampler took, which may differ from `spp` (the stratified sampler takes a square).
+fn render_point(
+    scene: &Path,
+    reference: &Image,
+    spp: u32,
+    seed: u64,
+) -> Result<BenchPoint, String> {
+    let start = Instant::now();
+    let mut setup = load(scene, bench_options(spp, seed))?;
+    let taken = setup.sampler.samples_per_pixel();
+    let stats = integrator::render(&mut setup, &Progress::default());
+    let image = setup.film.image();
+    let wall_s = start.elapsed().as_secs_f64();
+    let rel_mse = imgdiff::diff(&image, reference)?.rel_mse;
+    Ok(BenchPoint {
+        who: "pbrt-rs".into(),
+        spp: u32::try_from(taken).unwrap_or(u32::MAX),
+        wall_s,
+        rays: stats.total_rays(),
+        rel_mse,
+    })
+}
+
+fn bench_options(spp: u32, seed: u64) -> Options {
+    Options {
+        spp: Some(spp),
+        seed,
+        outfile: Some(PathBuf::from("bench.exr")),
+        ..Default::default()
+    }
+}
+
+/// pbrt-rs's wall time against samples per pixel, `fixed_s + per_sample_s * spp`, fitted to
+/// measured points by least squares on relative error (so a 1-spp point counts as much as a
+/// 64-spp one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeModel {
+    pub fixed_s: f64,
+    pub per_sample_s: f64,
+}
+
+impl TimeModel {
+    /// The fit to `points` with positive, finite times; `None` when there are none. With a
+    /// single sample count the fixed cost is taken as zero, and it is never negative.
+    #[must_use]
+    pub fn fit(points: &[BenchPoint]) -> Option<TimeModel> {
+        let usable: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.spp > 0 && p.wall_s.is_finite() && p.wall_s > 0.0)
+            .map(|p| (f64::from(p.spp), p.wall_s))
+            .collect();
+        if usable.is_empty() {
+            return None;
+        }
+        let mut sums = [0.0f64; 5]; // w, wx, wy, wxx, wxy
+        for &(x, y) in &usable {
+            let w = 1.0 / (y * y);
+            for (sum, term) in sums.iter_mut().zip([w, w * x, w * y, w * x * x, w * x * y]) {
+                *sum += term;
+            }
+        }
+        let [sw, sx, sy, sxx, sxy] = sums;
+        let det = sw * sxx - sx * sx;
+        let through_zero = TimeModel {
+            fixed_s: 0.0,
+            per_sample_s: sxy / sxx,
         };
-        let mut setup = load(scene, options)?;
-        let stats = integrator::render(&mut setup, &Progress::default());
-        let image = setup.film.image();
-        let wall_s = start.elapsed().as_secs_f64();
-        let rel_mse = imgdiff::diff(&image, reference)?.rel_mse;
-        out.push(BenchPoint {
-            who: "pbrt-rs".into(),
-            spp,
-            wall_s,
-            rays: stats.total_rays(),
-            rel_mse,
+        if det <= 1e-12 * sw * sxx {
+            return Some(through_zero);
+        }
+        let fixed_s = (sxx * sy - sx * sxy) / det;
+        let per_sample_s = (sw * sxy - sx * sy) / det;
+        if fixed_s < 0.0 || per_sample_s <= 0.0 {
+            return Some(through_zero);
+        }
+        Some(TimeModel {
+            fixed_s,
+            per_sample_s,
+        })
+    }
+
+    /// The most samples per pixel whose predicted wall time is at most `wall_s`; at least 1.
+    #[must_use]
+    pub fn spp_within(&self, wall_s: f64) -> u32 {
+        let n = ((wall_s - self.fixed_s) / self.per_sample_s).floor();
+        if n.is_nan() || n < 1.0 {
+            1
+        } else {
+            n.min(f64::from(u32::MAX)) as u32
+        }
+    }
+}
+
+/// The sample counts to try for a wanted `spp`, most first: itself, then the largest k x k or
+/// (k+1) x k grid and the largest power of two below it (the counts the stratified and
+/// (0,2)-sequence samplers take).
+fn spp_candidates(spp: u32) -> Vec<u32> {
+    let k = f64::from(spp).sqrt().floor() as u32;
+    let grid = if k * (k + 1) <= spp {
+        k * (k + 1)
+    } else {
+        k * k
+    };
+    let pow2 = 1u32 << (31 - spp.max(1).leading_zeros());
+    let mut c = vec![spp, grid, pow2];
+    c.retain(|&n| n >= 1);
+    c.sort_unstable_by(|a, b| b.cmp(a));
+    c.dedup();
+    c
+}
+
+/// pbrt-v3's point and pbrt-rs's render in the same wall time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EqualTime {
+    pub pbrt_v3: BenchPoint,
+    pub pbrt_rs: BenchPoint,
+}
+
+/// For each of pbrt-v3's points, renders `scene` with as many samples per pixel as
+/// `model` predicts fit in pbrt-v3's wall time (a count the scene's sampler takes without
+/// rounding up) and measures its error: the equal-time comparison.
+///
+/// # Errors
+/// A message if the scene cannot be loaded.
+pub fn equal_time(
+    scene: &Path,
+    reference: &Image,
+    model: TimeModel,
+    pbrt_v3: &[BenchPoint],
+    seed: u64,
+) -> Result<Vec<EqualTime>, String> {
+    let mut out = Vec::new();
+    for v3 in pbrt_v3 {
+        let want = model.spp_within(v3.wall_s);
+        let mut spp = 1;
+        for n in spp_candidates(want) {
+            let taken = load(scene, bench_options(n, seed))?
+                .sampler
+                .samples_per_pixel();
+            if taken <= u64::from(want) {
+                spp = n;
+                break;
+            }
+        }
+        out.push(EqualTime {
+            pbrt_v3: v3.clone(),
+            pbrt_rs: render_point(scene, reference, spp, seed)?,
         });
     }
     Ok(out)
+}
+
+/// A plain-text table of equal-time comparisons: each renderer's samples, wall time and
+/// relMSE, and pbrt-rs's relMSE over pbrt-v3's.
+#[must_use]
+pub fn equal_time_table(rows: &[EqualTime]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:>7} {:>9} {:>12} {:>7} {:>9} {:>12} {:>11}",
+        "v3 spp", "v3 wall", "v3 relMSE", "rs spp", "rs wall", "rs relMSE", "error ratio"
+    );
+    for r in rows {
+        let (a, b) = (&r.pbrt_v3, &r.pbrt_rs);
+        let _ = writeln!(
+            s,
+            "{:>7} {:>9.3} {:>12.4e} {:>7} {:>9.3} {:>12.4e} {:>11.3}",
+            a.spp,
+            a.wall_s,
+            a.rel_mse,
+            b.spp,
+            b.wall_s,
+            b.rel_mse,
+            b.rel_mse / a.rel_mse
+        );
+    }
+    s
 }
 
 /// Loads `scene` for a benchmark; its errors become one message.
@@ -478,6 +641,41 @@ pub fn switch_table(timings: &[SwitchTiming]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn time_model_fits_fixed_and_per_sample_costs() {
+        let pts: Vec<BenchPoint> = [1, 4, 16, 64]
+            .iter()
+            .map(|&n| point("pbrt-rs", n, 0.08 + 0.015 * f64::from(n), 0.1))
+            .collect();
+        let m = TimeModel::fit(&pts).unwrap();
+        assert!((m.fixed_s - 0.08).abs() < 1e-9, "{m:?}");
+        assert!((m.per_sample_s - 0.015).abs() < 1e-12, "{m:?}");
+        // 0.08 + 0.015 * 61 = 0.995 fits in a second; 62 samples would not.
+        assert_eq!(m.spp_within(1.0), 61);
+        assert_eq!(m.spp_within(0.01), 1);
+        // One sample count: the cost is taken as proportional.
+        let one = TimeModel::fit(&pts[2..3]).unwrap();
+        assert_eq!(one.fixed_s, 0.0);
+        assert!((one.spp_within(0.32 * 2.0) as i64 - 32).abs() <= 1);
+        assert_eq!(TimeModel::fit(&[]), None);
+        // A fit that would give a negative fixed cost goes through zero instead.
+        let neg = [
+            point("pbrt-rs", 1, 0.01, 0.1),
+            point("pbrt-rs", 2, 0.05, 0.1),
+        ];
+        assert_eq!(TimeModel::fit(&neg).unwrap().fixed_s, 0.0);
+    }
+
+    #[test]
+    fn spp_candidates_step_down_to_a_grid_and_a_power_of_two() {
+        assert_eq!(spp_candidates(61), vec![61, 56, 32]);
+        assert_eq!(spp_candidates(55), vec![55, 49, 32]);
+        assert_eq!(spp_candidates(16), vec![16]);
+        assert_eq!(spp_candidates(1), vec![1]);
+        assert_eq!(spp_candidates(0), vec![1]);
+        assert_eq!(spp_candidates(41), vec![41, 36, 32]);
+    }
 
     #[test]
     fn base_name_drops_sample_count() {

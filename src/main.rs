@@ -102,6 +102,10 @@ struct BenchCli {
     /// pbrt-v3's MANIFEST.tsv, for its points on the same scene.
     #[arg(long)]
     manifest: Option<PathBuf>,
+    /// Also render, for each of pbrt-v3's points, as many samples as fit in its wall time
+    /// (from a fit of this run's times) and compare the errors. Needs --manifest.
+    #[arg(long)]
+    equal_time: bool,
     #[arg(long)]
     csv: Option<PathBuf>,
     #[arg(long)]
@@ -231,13 +235,30 @@ fn bench_main(cli: BenchCli) -> ExitCode {
             .build_global();
     }
     let result = (|| -> Result<(), String> {
+        if cli.equal_time && cli.manifest.is_none() {
+            return Err("--equal-time needs --manifest, for pbrt-v3's times".into());
+        }
         let reference = imageio::read_image(&cli.reference)
             .map_err(|e| format!("{}: {e}", cli.reference.display()))?;
         let mut points = bench::run(&cli.scene, &reference, &cli.spp, cli.seed)?;
+        let model = bench::TimeModel::fit(&points);
+        let mut equal = Vec::new();
         if let Some(m) = &cli.manifest {
-            points.extend(bench::pbrt_v3_points(m, &cli.scene, &reference)?);
+            let theirs = bench::pbrt_v3_points(m, &cli.scene, &reference)?;
+            if cli.equal_time {
+                let model = model.ok_or("--equal-time needs at least one timed --spp")?;
+                equal = bench::equal_time(&cli.scene, &reference, model, &theirs, cli.seed)?;
+                points.extend(equal.iter().map(|e| e.pbrt_rs.clone()));
+            }
+            points.extend(theirs);
         }
-        if write_stdout(&bench::table(&points)) != ExitCode::SUCCESS {
+        points.sort_by(|a, b| a.who.cmp(&b.who).then(a.spp.cmp(&b.spp)));
+        let mut text = bench::table(&points);
+        if !equal.is_empty() {
+            text.push_str("\nequal time (pbrt-rs given pbrt-v3's wall time):\n");
+            text.push_str(&bench::equal_time_table(&equal));
+        }
+        if write_stdout(&text) != ExitCode::SUCCESS {
             return Err("cannot write the table to standard output".into());
         }
         let write = |p: &Path, text: String| {

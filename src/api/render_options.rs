@@ -298,14 +298,12 @@ impl SceneBuilder {
                     .max(1) as u32;
                 let mut warning = None;
                 if let Some(n) = spp_override {
-                    let side = (n as f32).sqrt().round().max(1.0) as u32;
-                    if side * side != n {
+                    (xs, ys) = stratified_grid(n);
+                    if xs * ys != n {
                         warning = Some(format!(
-                            "--spp {n} is not a square; the stratified sampler takes {side}x{side}"
+                            "--spp {n} is neither a square nor k(k+1); the stratified sampler takes {xs}x{ys}"
                         ));
                     }
-                    xs = side;
-                    ys = side;
                 }
                 (Sampler::stratified(xs, ys, jitter, dims, seed), warning)
             }
@@ -399,4 +397,48 @@ pub(super) fn make_filter(name: &str, params: &ParamSet) -> Result<Option<Filter
     crate::filters::validate_radius(filter.radius())
         .map_err(|e| format!("PixelFilter \"{name}\": {e}"))?;
     Ok(Some(filter))
+}
+
+/// The stratified sampler's grid for `--spp n`: k x k when `n` is a square, (k+1) x k when it is
+/// k(k+1), and otherwise the square nearest `n`.
+fn stratified_grid(n: u32) -> (u32, u32) {
+    let n = u64::from(n.max(1));
+    let mut k = (n as f64).sqrt() as u64;
+    while k * k > n {
+        k -= 1;
+    }
+    while (k + 1) * (k + 1) <= n {
+        k += 1;
+    }
+    let side = |k: u64| u32::try_from(k).unwrap_or(u32::MAX);
+    if k * k == n {
+        (side(k), side(k))
+    } else if k * (k + 1) == n {
+        (side(k + 1), side(k))
+    } else {
+        let nearest = if n - k * k <= (k + 1) * (k + 1) - n {
+            k
+        } else {
+            k + 1
+        };
+        (side(nearest), side(nearest))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stratified_grid;
+
+    #[test]
+    fn stratified_grid_takes_squares_and_near_squares_exactly() {
+        assert_eq!(stratified_grid(16), (4, 4));
+        assert_eq!(stratified_grid(20), (5, 4));
+        assert_eq!(stratified_grid(1), (1, 1));
+        assert_eq!(stratified_grid(0), (1, 1));
+        assert_eq!(stratified_grid(2), (2, 1));
+        // Others round to the nearest square.
+        assert_eq!(stratified_grid(17), (4, 4));
+        assert_eq!(stratified_grid(23), (5, 5));
+        assert_eq!(stratified_grid(u32::MAX), (65536, 65536));
+    }
 }

@@ -1,0 +1,125 @@
+//! `pbrt-rs bench SCENE --ref REF --manifest M --equal-time`, run as the built binary on a
+//! small scene with a manifest the test writes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn scratch() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench_cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SCENE: &str = r#"
+LookAt 0 3 -5  0 0.5 0  0 1 0
+Camera "perspective" "float fov" [40]
+Film "image" "integer xresolution" [24] "integer yresolution" [24]
+Sampler "stratified" "integer xsamples" [2] "integer ysamples" [2]
+WorldBegin
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [8 8 8]
+  Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+      "point P" [-1 3 -1  1 3 -1  1 3 1  -1 3 1]
+AttributeEnd
+Material "matte" "rgb Kd" [0.5 0.5 0.5]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+    "point P" [-8 0 -8 -8 0 8 8 0 8 8 0 -8]
+Shape "sphere" "float radius" [0.6]
+WorldEnd
+"#;
+
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pbrt-rs"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn render(scene: &Path, spp: &str, out: &Path) {
+    let o = run(&[
+        "--quiet".as_ref(),
+        "--spp".as_ref(),
+        spp.as_ref(),
+        scene.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn equal_time_renders_more_samples_in_pbrt_v3s_time() {
+    let dir = scratch();
+    let scene = dir.join("soft_4.pbrt");
+    std::fs::write(&scene, SCENE).unwrap();
+    let reference = dir.join("soft_ref.exr");
+    render(&scene, "256", &reference);
+    // A stand-in for pbrt-v3's 4-spp image (the manifest's paths drop their first component), with a wall time far above what pbrt-rs needs
+    // for 4 samples of 24x24 pixels.
+    render(&scene, "4", &dir.join("soft_4.exr"));
+    let manifest = dir.join("MANIFEST.tsv");
+    std::fs::write(
+        &manifest,
+        "image\tscene\tsampler\tspp\twall_s\tuser_s\tmaxrss_MiB\tcamera_rays\tshadow_rays\n\
+         refs/soft_4.exr\tscenes/soft_4.pbrt\tas in scene\t4\t0.3\t0.6\t10\t2304\t2304\n",
+    )
+    .unwrap();
+
+    let o = run(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--ref".as_ref(),
+        reference.as_os_str(),
+        "--spp".as_ref(),
+        "1,4".as_ref(),
+        "--manifest".as_ref(),
+        manifest.as_os_str(),
+        "--equal-time".as_ref(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows: Vec<Vec<f64>> = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("equal time"))
+        .skip(2)
+        .map(|l| l.split_whitespace().map(|f| f.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 1, "{stdout}");
+    let [v3_spp, _, v3_err, rs_spp, _, rs_err, ratio] = rows[0][..] else {
+        panic!("{stdout}")
+    };
+    assert_eq!(v3_spp, 4.0);
+    // The stratified sampler takes k x k or (k+1) x k samples.
+    let k = rs_spp.sqrt().floor();
+    assert!(
+        rs_spp > 4.0 && (k * k == rs_spp || k * (k + 1.0) == rs_spp),
+        "{stdout}"
+    );
+    assert!(rs_err < v3_err, "{stdout}");
+    // (The ratio is printed to three decimals.)
+    assert!(
+        (ratio - rs_err / v3_err).abs() <= 5e-4 + 1e-3 * ratio,
+        "{stdout}"
+    );
+}
+
+#[test]
+fn equal_time_needs_a_manifest() {
+    let dir = scratch();
+    let scene = dir.join("needs_manifest.pbrt");
+    std::fs::write(&scene, SCENE).unwrap();
+    let o = run(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--ref".as_ref(),
+        scene.as_os_str(),
+        "--equal-time".as_ref(),
+    ]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("--equal-time needs --manifest"), "{stderr}");
+}
