@@ -30,7 +30,7 @@
 //! first order (the delta method) its variance is `sum(w_i^2 (y_i - mu)^2) / (sum w_i)^2`, which
 //! needs `sum w`, `sum w^2`, `sum w y`, `sum w^2 y` and `sum w^2 y^2`.
 
-use glam::{IVec2, Vec2, Vec3};
+use glam::{IVec2, Vec2, Vec3, Vec4};
 
 use crate::filters::{validate_radius, Filter};
 use crate::imageio::Image;
@@ -207,6 +207,14 @@ struct Pixel {
 struct TilePixel {
     contrib_sum: [f32; 3],
     filter_weight_sum: f32,
+}
+
+impl TilePixel {
+    #[inline(always)]
+    fn sums(&self) -> Vec4 {
+        let [r, g, b] = self.contrib_sum;
+        Vec4::new(r, g, b, self.filter_weight_sum)
+    }
 }
 
 /// The image being rendered: pbrt-v3's `Film`.
@@ -649,39 +657,42 @@ impl FilmTile {
         let (nx, ny) = ((p1.x - p0.x) as usize, (p1.y - p0.y) as usize);
         let (nx, ny) = (nx.min(N), ny.min(N));
 
-        // Precompute x and y filter table offsets (the conversions truncate: the floor of
-        // these non-negative values)
+        // Precompute x and y filter table offsets: the floor of these finite, non-negative
+        // values (p_film is finite), at most the table's last entry
         let table_w = FILTER_TABLE_WIDTH as f32;
-        let mut ifx = [0u8; N];
-        for (i, slot) in ifx[..nx].iter_mut().enumerate() {
-            let x = p0.x + i as i32;
-            let fx = ((x as f32 - p_discrete.x) * self.inv_filter_radius.x * table_w).abs();
-            *slot = (fx as usize).min(FILTER_TABLE_WIDTH - 1) as u8;
-        }
-        let mut ify = [0u8; N];
-        for (i, slot) in ify[..ny].iter_mut().enumerate() {
-            let y = p0.y + i as i32;
-            let fy = ((y as f32 - p_discrete.y) * self.inv_filter_radius.y * table_w).abs();
-            *slot = (fy as usize).min(FILTER_TABLE_WIDTH - 1) as u8;
-        }
+        let last = (FILTER_TABLE_WIDTH - 1) as f32;
+        let offsets = |first: i32, discrete: f32, inv_radius: f32, n: usize| {
+            let mut out = [0u8; N];
+            for (i, slot) in out[..n].iter_mut().enumerate() {
+                let f = ((first + i as i32) as f32 - discrete) * inv_radius * table_w;
+                *slot = f.abs().min(last) as u8;
+            }
+            out
+        };
+        let ifx = offsets(p0.x, p_discrete.x, self.inv_filter_radius.x, nx);
+        let ify = offsets(p0.y, p_discrete.y, self.inv_filter_radius.y, ny);
 
-        // Loop over filter support and add sample to pixel arrays
+        // Loop over filter support and add sample to pixel arrays. A pixel's four sums are
+        // updated together: lane by lane the products and sums are the scalar ones (the
+        // weight sum's lane multiplies the filter weight by 1, which is exact).
         let width = self.pixel_bounds.width() as usize;
-        let lx = l.to_array();
+        let first_column = (p0.x - self.pixel_bounds.min.x) as usize;
+        let first_row = (p0.y - self.pixel_bounds.min.y) as usize;
+        let l1 = Vec4::new(l.x, l.y, l.z, 1.0);
+        let sample_weight1 = Vec4::new(sample_weight, sample_weight, sample_weight, 1.0);
         for (j, &iy) in ify[..ny].iter().enumerate() {
-            let row = (p0.y - self.pixel_bounds.min.y) as usize + j;
-            let base = row * width + (p0.x - self.pixel_bounds.min.x) as usize;
-            for (i, &ix) in ifx[..nx].iter().enumerate() {
+            let table_row =
+                &self.filter_table[usize::from(iy) * FILTER_TABLE_WIDTH..][..FILTER_TABLE_WIDTH];
+            let start = (first_row + j) * width + first_column;
+            let pixels = &mut self.pixels[start..start + nx];
+            for (pixel, &ix) in pixels.iter_mut().zip(&ifx[..nx]) {
                 // Evaluate filter value at (x, y) pixel
-                let filter_weight =
-                    self.filter_table[usize::from(iy) * FILTER_TABLE_WIDTH + usize::from(ix)];
+                let filter_weight = table_row[usize::from(ix) % FILTER_TABLE_WIDTH];
                 // Update pixel values with filtered sample contribution
-                let pixel = &mut self.pixels[base + i];
-                let weight = sample_weight * filter_weight;
-                for (sum, v) in pixel.contrib_sum.iter_mut().zip(lx) {
-                    *sum += v * weight;
-                }
-                pixel.filter_weight_sum += filter_weight;
+                let weight = sample_weight1 * filter_weight;
+                let [r, g, b, w] = (pixel.sums() + l1 * weight).to_array();
+                pixel.contrib_sum = [r, g, b];
+                pixel.filter_weight_sum = w;
             }
         }
 
@@ -690,8 +701,7 @@ impl FilmTile {
         if let Some(stats) = self.stats.as_mut() {
             let y = (l * sample_weight).to_array();
             for (j, &iy) in ify[..ny].iter().enumerate() {
-                let row = (p0.y - self.pixel_bounds.min.y) as usize + j;
-                let base = row * width + (p0.x - self.pixel_bounds.min.x) as usize;
+                let base = (first_row + j) * width + first_column;
                 for (i, &ix) in ifx[..nx].iter().enumerate() {
                     let filter_weight =
                         self.filter_table[usize::from(iy) * FILTER_TABLE_WIDTH + usize::from(ix)];
