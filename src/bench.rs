@@ -20,6 +20,7 @@ use crate::api::{self, Options};
 use crate::imageio::{self, Image};
 use crate::imgdiff;
 use crate::integrator::{self, Progress};
+use crate::samplers::balanced_grid;
 use crate::skip::Skips;
 
 /// One measured point of a convergence curve.
@@ -142,19 +143,17 @@ impl TimeModel {
     }
 }
 
-/// The sample counts to try for a wanted `spp`, most first: itself, then the largest k x k or
-/// (k+1) x k grid and the largest power of two below it (the counts the stratified and
-/// (0,2)-sequence samplers take).
+/// The sample counts to try for a wanted `spp`, most first: itself, then the largest count
+/// below it that the stratified sampler takes exactly ([`balanced_grid`]) and the largest
+/// power of two (which the (0,2)-sequence sampler rounds to).
 fn spp_candidates(spp: u32) -> Vec<u32> {
-    let k = f64::from(spp).sqrt().floor() as u32;
-    let grid = if k * (k + 1) <= spp {
-        k * (k + 1)
-    } else {
-        k * k
-    };
-    let pow2 = 1u32 << (31 - spp.max(1).leading_zeros());
+    let spp = spp.max(1);
+    let grid = (1..=spp)
+        .rev()
+        .find(|&n| balanced_grid(n).is_some())
+        .unwrap_or(1);
+    let pow2 = 1u32 << (31 - spp.leading_zeros());
     let mut c = vec![spp, grid, pow2];
-    c.retain(|&n| n >= 1);
     c.sort_unstable_by(|a, b| b.cmp(a));
     c.dedup();
     c
@@ -669,12 +668,12 @@ mod tests {
 
     #[test]
     fn spp_candidates_step_down_to_a_grid_and_a_power_of_two() {
-        assert_eq!(spp_candidates(61), vec![61, 56, 32]);
-        assert_eq!(spp_candidates(55), vec![55, 49, 32]);
+        assert_eq!(spp_candidates(61), vec![61, 60, 32]);
+        assert_eq!(spp_candidates(19), vec![19, 18, 16]);
         assert_eq!(spp_candidates(16), vec![16]);
         assert_eq!(spp_candidates(1), vec![1]);
         assert_eq!(spp_candidates(0), vec![1]);
-        assert_eq!(spp_candidates(41), vec![41, 36, 32]);
+        assert_eq!(spp_candidates(41), vec![41, 40, 32]);
     }
 
     #[test]

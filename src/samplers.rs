@@ -39,6 +39,32 @@ pub const RANDOM_DEFAULT_PIXEL_SAMPLES: u32 = 4;
 pub const STRATIFIED_DEFAULT_X_SAMPLES: u32 = 4;
 /// `"integer ysamples"` default of `Sampler "stratified"`.
 pub const STRATIFIED_DEFAULT_Y_SAMPLES: u32 = 4;
+/// The stratified sampler's `x x y` grid for exactly `n` samples, if one is near square: the
+/// factors closest to each other, with `y <= x <= 2y` (`--spp 18` is 6 x 3; a prime above 2
+/// has none).
+#[must_use]
+pub fn balanced_grid(n: u32) -> Option<(u32, u32)> {
+    let n = u64::from(n);
+    if n == 0 {
+        return None;
+    }
+    let mut y = (n as f64).sqrt() as u64;
+    while y * y > n {
+        y -= 1;
+    }
+    while (y + 1) * (y + 1) <= n {
+        y += 1;
+    }
+    // Every y with y <= x = n / y <= 2y, from the square root down
+    while y > 0 && 2 * y * y >= n {
+        if n % y == 0 {
+            return Some((u32::try_from(n / y).ok()?, u32::try_from(y).ok()?));
+        }
+        y -= 1;
+    }
+    None
+}
+
 /// `"bool jitter"` default of `Sampler "stratified"`.
 pub const STRATIFIED_DEFAULT_JITTER: bool = true;
 /// `"integer dimensions"` default of `Sampler "stratified"`.
@@ -1092,6 +1118,28 @@ impl SobolSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn balanced_grids_are_exact_and_near_square() {
+        assert_eq!(balanced_grid(16), Some((4, 4)));
+        assert_eq!(balanced_grid(18), Some((6, 3)));
+        assert_eq!(balanced_grid(20), Some((5, 4)));
+        assert_eq!(balanced_grid(2), Some((2, 1)));
+        assert_eq!(balanced_grid(1), Some((1, 1)));
+        assert_eq!(balanced_grid(0), None);
+        assert_eq!(balanced_grid(17), None);
+        assert_eq!(balanced_grid(14), None); // 7 x 2 is too long
+        for n in 1..2000 {
+            if let Some((x, y)) = balanced_grid(n) {
+                assert!(x * y == n && y <= x && x <= 2 * y, "{n}: {x} x {y}");
+            } else {
+                assert!(
+                    (1..=n).all(|y| n % y != 0 || !(y <= n / y && n / y <= 2 * y)),
+                    "{n} has a grid"
+                );
+            }
+        }
+    }
     use crate::lowdiscrepancy::{multiply_generator, prime_sum, scrambled_radical_inverse};
 
     fn all_samplers(seed: u64) -> Vec<Sampler> {

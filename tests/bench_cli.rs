@@ -93,10 +93,9 @@ fn equal_time_renders_more_samples_in_pbrt_v3s_time() {
         panic!("{stdout}")
     };
     assert_eq!(v3_spp, 4.0);
-    // The stratified sampler takes k x k or (k+1) x k samples.
-    let k = rs_spp.sqrt().floor();
+    // The stratified sampler's count is an exact near-square grid.
     assert!(
-        rs_spp > 4.0 && (k * k == rs_spp || k * (k + 1.0) == rs_spp),
+        rs_spp > 4.0 && pbrt_rs::samplers::balanced_grid(rs_spp as u32).is_some(),
         "{stdout}"
     );
     assert!(rs_err < v3_err, "{stdout}");

@@ -301,7 +301,7 @@ impl SceneBuilder {
                     (xs, ys) = stratified_grid(n);
                     if xs * ys != n {
                         warning = Some(format!(
-                            "--spp {n} is neither a square nor k(k+1); the stratified sampler takes {xs}x{ys}"
+                            "--spp {n} has no grid of near-square sides; the stratified sampler takes {xs}x{ys}"
                         ));
                     }
                 }
@@ -399,30 +399,23 @@ pub(super) fn make_filter(name: &str, params: &ParamSet) -> Result<Option<Filter
     Ok(Some(filter))
 }
 
-/// The stratified sampler's grid for `--spp n`: k x k when `n` is a square, (k+1) x k when it is
-/// k(k+1), and otherwise the square nearest `n`.
+/// The stratified sampler's grid for `--spp n`: a near-square grid of exactly `n` samples
+/// ([`crate::samplers::balanced_grid`]), otherwise the square nearest `n`.
 fn stratified_grid(n: u32) -> (u32, u32) {
-    let n = u64::from(n.max(1));
-    let mut k = (n as f64).sqrt() as u64;
-    while k * k > n {
-        k -= 1;
+    if let Some(grid) = crate::samplers::balanced_grid(n.max(1)) {
+        return grid;
     }
-    while (k + 1) * (k + 1) <= n {
-        k += 1;
-    }
-    let side = |k: u64| u32::try_from(k).unwrap_or(u32::MAX);
-    if k * k == n {
-        (side(k), side(k))
-    } else if k * (k + 1) == n {
-        (side(k + 1), side(k))
+    let k = f64::from(n).sqrt() as u32;
+    let (below, above) = (
+        u64::from(k) * u64::from(k),
+        u64::from(k + 1) * u64::from(k + 1),
+    );
+    let nearest = if u64::from(n) - below <= above - u64::from(n) {
+        k
     } else {
-        let nearest = if n - k * k <= (k + 1) * (k + 1) - n {
-            k
-        } else {
-            k + 1
-        };
-        (side(nearest), side(nearest))
-    }
+        k + 1
+    };
+    (nearest, nearest)
 }
 
 #[cfg(test)]
@@ -430,15 +423,17 @@ mod tests {
     use super::stratified_grid;
 
     #[test]
-    fn stratified_grid_takes_squares_and_near_squares_exactly() {
+    fn stratified_grid_takes_near_square_counts_exactly() {
         assert_eq!(stratified_grid(16), (4, 4));
         assert_eq!(stratified_grid(20), (5, 4));
+        assert_eq!(stratified_grid(18), (6, 3));
         assert_eq!(stratified_grid(1), (1, 1));
         assert_eq!(stratified_grid(0), (1, 1));
         assert_eq!(stratified_grid(2), (2, 1));
         // Others round to the nearest square.
         assert_eq!(stratified_grid(17), (4, 4));
         assert_eq!(stratified_grid(23), (5, 5));
-        assert_eq!(stratified_grid(u32::MAX), (65536, 65536));
+        assert_eq!(stratified_grid(u32::MAX - 1), (65536, 65536));
+        assert_eq!(stratified_grid(u32::MAX), (65537, 65535));
     }
 }
