@@ -564,9 +564,9 @@ impl Bvh {
             return;
         };
         let boxes = RayBoxes::new(ray);
-        if !box_hit(&self.bounds, ray, boxes.inv_dir, boxes.neg) {
-            return;
-        }
+        // (No test of the root's own box: its children's boxes lie inside it, and each box
+        // test is monotone in the box's planes, so a ray that misses the root box misses them
+        // all; a leaf root's primitives are tested directly, which finds the same hits.)
         // Follow ray through BVH nodes to find primitive intersections
         // Left uninitialized (clearing it would cost more than a short traversal); only
         // entries below `to_visit`, each written by a push, are read
@@ -642,8 +642,9 @@ struct Pending {
 }
 
 /// pbrt-v3's `Bounds3::IntersectP(ray, invDir, dirIsNeg)`, with the far distances widened by
-/// `1 + 2 gamma(3)` so rounding never culls a box the ray touches.
-#[inline(always)]
+/// `1 + 2 gamma(3)` so rounding never culls a box the ray touches. The wide nodes' test is
+/// lane-exact to it; the tests' reference traversal uses it.
+#[cfg(test)]
 fn box_hit(b: &Bounds3, ray: &Ray, inv_dir: Vec3, neg: [bool; 3]) -> bool {
     let widen = 1.0 + 2.0 * gamma(3);
     let (lo, hi) = (b.min.to_array(), b.max.to_array());
