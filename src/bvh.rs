@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::geometry::{gamma, Bounds3, Ray};
+use crate::geometry::{Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
 use crate::shapes::{Hit, Shape, Triangle, TriangleMesh, WatertightRay};
 use tri4::TriGroup;
@@ -646,7 +646,7 @@ struct Pending {
 /// lane-exact to it; the tests' reference traversal uses it.
 #[cfg(test)]
 fn box_hit(b: &Bounds3, ray: &Ray, inv_dir: Vec3, neg: [bool; 3]) -> bool {
-    let widen = 1.0 + 2.0 * gamma(3);
+    let widen = 1.0 + 2.0 * crate::geometry::gamma(3);
     let (lo, hi) = (b.min.to_array(), b.max.to_array());
     let pick = |axis: usize, far: bool| {
         if neg[axis] ^ far {
