@@ -159,6 +159,23 @@ fn spp_candidates(spp: u32) -> Vec<u32> {
     c
 }
 
+/// The sample count to ask for when `want` fit: the first of [`spp_candidates`] that the
+/// sampler takes exactly (`taken(n)` is the count it takes when asked for `n`), failing that
+/// the first it rounds down, failing that 1.
+fn choose_spp(want: u32, mut taken: impl FnMut(u32) -> Result<u64, String>) -> Result<u32, String> {
+    let mut below = None;
+    for n in spp_candidates(want) {
+        let t = taken(n)?;
+        if t == u64::from(n) {
+            return Ok(n);
+        }
+        if t <= u64::from(want) && below.is_none() {
+            below = Some(n);
+        }
+    }
+    Ok(below.unwrap_or(1))
+}
+
 /// pbrt-v3's point and pbrt-rs's render in the same wall time.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EqualTime {
@@ -167,8 +184,9 @@ pub struct EqualTime {
 }
 
 /// For each of pbrt-v3's points, renders `scene` with as many samples per pixel as
-/// `model` predicts fit in pbrt-v3's wall time (a count the scene's sampler takes without
-/// rounding up) and measures its error: the equal-time comparison.
+/// `model` predicts fit in pbrt-v3's wall time (a count the scene's sampler takes exactly if
+/// [`spp_candidates`] has one, else one it rounds down) and measures its error: the
+/// equal-time comparison.
 ///
 /// # Errors
 /// A message if the scene cannot be loaded.
@@ -182,16 +200,12 @@ pub fn equal_time(
     let mut out = Vec::new();
     for v3 in pbrt_v3 {
         let want = model.spp_within(v3.wall_s);
-        let mut spp = 1;
-        for n in spp_candidates(want) {
-            let taken = load(scene, bench_options(n, seed))?
+        // Each try loads the scene, to ask its sampler
+        let spp = choose_spp(want, |n| {
+            Ok(load(scene, bench_options(n, seed))?
                 .sampler
-                .samples_per_pixel();
-            if taken <= u64::from(want) {
-                spp = n;
-                break;
-            }
-        }
+                .samples_per_pixel())
+        })?;
         out.push(EqualTime {
             pbrt_v3: v3.clone(),
             pbrt_rs: render_point(scene, reference, spp, seed)?,
@@ -282,6 +296,9 @@ pub fn pbrt_v3_points(
         let (Ok(spp), Ok(wall_s)) = (f[3].parse::<u32>(), f[4].parse::<f64>()) else {
             continue;
         };
+        if !(wall_s.is_finite() && wall_s > 0.0) {
+            continue;
+        }
         let rays = f[7].parse::<u64>().unwrap_or(0) + f[8].parse::<u64>().unwrap_or(0);
         let Ok(d) = imgdiff::diff(&image, reference) else {
             continue;
@@ -674,6 +691,31 @@ mod tests {
         assert_eq!(spp_candidates(1), vec![1]);
         assert_eq!(spp_candidates(0), vec![1]);
         assert_eq!(spp_candidates(41), vec![41, 40, 32]);
+    }
+
+    #[test]
+    fn chosen_spp_is_taken_exactly_when_a_candidate_allows() {
+        // The stratified sampler: exact for near-square grids, else the nearest square
+        let stratified = |n: u32| {
+            Ok(balanced_grid(n).map_or_else(
+                || {
+                    let k = f64::from(n).sqrt().round() as u64;
+                    k * k
+                },
+                |(x, y)| u64::from(x) * u64::from(y),
+            ))
+        };
+        // 51 would be taken as 49; 50 is 10 x 5
+        assert_eq!(choose_spp(51, stratified), Ok(50));
+        assert_eq!(choose_spp(16, stratified), Ok(16));
+        // The (0,2)-sequence sampler rounds up to a power of two
+        let pow2 = |n: u32| Ok(u64::from(n.next_power_of_two()));
+        assert_eq!(choose_spp(40, pow2), Ok(32));
+        // A sampler that always takes more: one sample
+        assert_eq!(choose_spp(10, |n| Ok(u64::from(n) + 100)), Ok(1));
+        // One that rounds down but never exactly: the first candidate
+        assert_eq!(choose_spp(10, |n| Ok(u64::from(n) - 1)), Ok(10));
+        assert!(choose_spp(10, |_| Err("no".into())).is_err());
     }
 
     #[test]

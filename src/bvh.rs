@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::geometry::{Bounds3, Ray};
+use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
 use crate::shapes::{Hit, Shape, Triangle, TriangleMesh, WatertightRay};
 use tri4::TriGroup;
@@ -564,9 +564,13 @@ impl Bvh {
             return;
         };
         let boxes = RayBoxes::new(ray);
-        // (No test of the root's own box: its children's boxes lie inside it, and each box
-        // test is monotone in the box's planes, so a ray that misses the root box misses them
-        // all; a leaf root's primitives are tested directly, which finds the same hits.)
+        // An interior root's own box is not tested: its children's boxes lie inside it, and
+        // the box test is monotone in the box's planes, so a ray that misses the root box
+        // misses them all. A leaf root's box is, as in pbrt-v3: it also turns away rays with
+        // NaN directions, which the triangle tests alone would let through.
+        if root.n_prims > 0 && !box_hit(&self.bounds, ray, boxes.inv_dir, boxes.neg) {
+            return;
+        }
         // Follow ray through BVH nodes to find primitive intersections
         // Left uninitialized (clearing it would cost more than a short traversal); only
         // entries below `to_visit`, each written by a push, are read
@@ -643,10 +647,10 @@ struct Pending {
 
 /// pbrt-v3's `Bounds3::IntersectP(ray, invDir, dirIsNeg)`, with the far distances widened by
 /// `1 + 2 gamma(3)` so rounding never culls a box the ray touches. The wide nodes' test is
-/// lane-exact to it; the tests' reference traversal uses it.
-#[cfg(test)]
+/// lane-exact to it.
+#[inline(always)]
 fn box_hit(b: &Bounds3, ray: &Ray, inv_dir: Vec3, neg: [bool; 3]) -> bool {
-    let widen = 1.0 + 2.0 * crate::geometry::gamma(3);
+    let widen = 1.0 + 2.0 * gamma(3);
     let (lo, hi) = (b.min.to_array(), b.max.to_array());
     let pick = |axis: usize, far: bool| {
         if neg[axis] ^ far {

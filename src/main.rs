@@ -247,6 +247,13 @@ fn bench_main(cli: BenchCli) -> ExitCode {
             let theirs = bench::pbrt_v3_points(m, &cli.scene, &reference)?;
             if cli.equal_time {
                 let model = model.ok_or("--equal-time needs at least one timed --spp")?;
+                if theirs.is_empty() {
+                    return Err(format!(
+                        "--equal-time: {} has no pbrt-v3 point for {} (with a readable image and a positive wall time)",
+                        m.display(),
+                        cli.scene.display()
+                    ));
+                }
                 equal = bench::equal_time(&cli.scene, &reference, model, &theirs, cli.seed)?;
                 points.extend(equal.iter().map(|e| e.pbrt_rs.clone()));
             }

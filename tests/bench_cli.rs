@@ -122,3 +122,35 @@ fn equal_time_needs_a_manifest() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("--equal-time needs --manifest"), "{stderr}");
 }
+
+#[test]
+fn equal_time_refuses_a_manifest_without_usable_points() {
+    let dir = scratch();
+    let scene = dir.join("nopoints_4.pbrt");
+    std::fs::write(&scene, SCENE).unwrap();
+    let reference = dir.join("nopoints_ref.exr");
+    render(&scene, "16", &reference);
+    render(&scene, "4", &dir.join("nopoints_4.exr"));
+    let manifest = dir.join("NOPOINTS.tsv");
+    // An infinite wall time is no budget to fill (it would ask for 2^32 samples)
+    std::fs::write(
+        &manifest,
+        "image\tscene\tsampler\tspp\twall_s\tuser_s\tmaxrss_MiB\tcamera_rays\tshadow_rays\n\
+         refs/nopoints_4.exr\tscenes/nopoints_4.pbrt\tas in scene\t4\tinf\t0.6\t10\t2304\t2304\n",
+    )
+    .unwrap();
+    let o = run(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--ref".as_ref(),
+        reference.as_os_str(),
+        "--spp".as_ref(),
+        "1".as_ref(),
+        "--manifest".as_ref(),
+        manifest.as_os_str(),
+        "--equal-time".as_ref(),
+    ]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("has no pbrt-v3 point"), "{stderr}");
+}

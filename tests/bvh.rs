@@ -278,6 +278,28 @@ fn single_primitive_and_bounds() {
 }
 
 #[test]
+fn rays_with_nan_directions_hit_nothing() {
+    // A root that is a leaf (two triangles, tested four at a time) and one that is not
+    for n in [2, 400] {
+        let shapes = soup(7, n, 1.0);
+        let triangles = shapes
+            .into_iter()
+            .filter(|s| matches!(s, Shape::Triangle(_)))
+            .collect();
+        let bvh = Bvh::build(prims(triangles), 4);
+        for d in [
+            Vec3::new(f32::NAN, 0.0, 1.0),
+            Vec3::new(0.0, f32::NAN, 0.0),
+            Vec3::splat(f32::NAN),
+        ] {
+            let mut ray = Ray::new(Vec3::new(0.1, 0.2, -5.0), d);
+            assert!(bvh.intersect(&mut ray).is_none(), "{n} triangles, {d}");
+            assert!(!bvh.intersect_p(&ray), "{n} triangles, {d}");
+        }
+    }
+}
+
+#[test]
 fn degenerate_input_builds() {
     // Many coincident triangles (all centroids equal), zero-area ones, and a long line of
     // exponentially spaced triangles (a worst case for SAH depth)

@@ -299,7 +299,7 @@ impl SceneBuilder {
                 let mut warning = None;
                 if let Some(n) = spp_override {
                     (xs, ys) = stratified_grid(n);
-                    if xs * ys != n {
+                    if u64::from(xs) * u64::from(ys) != u64::from(n) {
                         warning = Some(format!(
                             "--spp {n} has no grid of near-square sides; the stratified sampler takes {xs}x{ys}"
                         ));
