@@ -1,4 +1,4 @@
-//! Timings, not tests: `cargo test --release --test bvh_bench -- --ignored --nocapture`.
+//! Timings, not tests: `cargo test --profile ci --test bvh_bench -- --ignored --nocapture`.
 
 mod shapes_common;
 

@@ -68,7 +68,7 @@ fn dragon_remeshed_mini() {
     check_valid(&mesh);
 }
 
-/// Timing printout, not an assertion: `cargo test --release --test mesh_io_scenes -- --ignored
+/// Timing printout, not an assertion: `cargo test --profile ci --test mesh_io_scenes -- --ignored
 /// --nocapture`.
 #[test]
 #[ignore]
