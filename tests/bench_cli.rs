@@ -47,25 +47,31 @@ fn render(scene: &Path, spp: &str, out: &Path) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-#[test]
-fn equal_time_renders_more_samples_in_pbrt_v3s_time() {
+/// A scene `NAME_4.pbrt`, its 64-spp reference, and a manifest with one pbrt-v3 point for it:
+/// a stand-in 4-spp image (the manifest's paths drop their first component) with wall time
+/// `wall`. Returns the scene, reference and manifest paths.
+fn fixture(name: &str, wall: &str) -> (PathBuf, PathBuf, PathBuf) {
     let dir = scratch();
-    let scene = dir.join("soft_4.pbrt");
+    let scene = dir.join(format!("{name}_4.pbrt"));
     std::fs::write(&scene, SCENE).unwrap();
-    let reference = dir.join("soft_ref.exr");
-    render(&scene, "256", &reference);
-    // A stand-in for pbrt-v3's 4-spp image (the manifest's paths drop their first component), with a wall time far above what pbrt-rs needs
-    // for 4 samples of 24x24 pixels.
-    render(&scene, "4", &dir.join("soft_4.exr"));
-    let manifest = dir.join("MANIFEST.tsv");
+    let reference = dir.join(format!("{name}_ref.exr"));
+    render(&scene, "64", &reference);
+    render(&scene, "4", &dir.join(format!("{name}_4.exr")));
+    let manifest = dir.join(format!("{name}_MANIFEST.tsv"));
     std::fs::write(
         &manifest,
-        "image\tscene\tsampler\tspp\twall_s\tuser_s\tmaxrss_MiB\tcamera_rays\tshadow_rays\n\
-         refs/soft_4.exr\tscenes/soft_4.pbrt\tas in scene\t4\t0.3\t0.6\t10\t2304\t2304\n",
+        format!(
+            "image\tscene\tsampler\tspp\twall_s\tuser_s\tmaxrss_MiB\tcamera_rays\tshadow_rays\n\
+             refs/{name}_4.exr\tscenes/{name}_4.pbrt\tas in scene\t4\t{wall}\t0.6\t10\t2304\t2304\n"
+        ),
     )
     .unwrap();
+    (scene, reference, manifest)
+}
 
-    let o = run(&[
+/// `pbrt-rs bench SCENE --ref REF --spp 1,4 --manifest MANIFEST --equal-time`.
+fn bench_equal_time(scene: &Path, reference: &Path, manifest: &Path) -> Output {
+    run(&[
         "bench".as_ref(),
         scene.as_os_str(),
         "--ref".as_ref(),
@@ -75,7 +81,14 @@ fn equal_time_renders_more_samples_in_pbrt_v3s_time() {
         "--manifest".as_ref(),
         manifest.as_os_str(),
         "--equal-time".as_ref(),
-    ]);
+    ])
+}
+
+#[test]
+fn equal_time_renders_more_samples_in_pbrt_v3s_time() {
+    // 0.3 s is far above what pbrt-rs needs for 4 samples of 24x24 pixels
+    let (scene, reference, manifest) = fixture("soft", "0.3");
+    let o = bench_equal_time(&scene, &reference, &manifest);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         o.status.success(),
@@ -125,31 +138,9 @@ fn equal_time_needs_a_manifest() {
 
 #[test]
 fn equal_time_refuses_a_manifest_without_usable_points() {
-    let dir = scratch();
-    let scene = dir.join("nopoints_4.pbrt");
-    std::fs::write(&scene, SCENE).unwrap();
-    let reference = dir.join("nopoints_ref.exr");
-    render(&scene, "16", &reference);
-    render(&scene, "4", &dir.join("nopoints_4.exr"));
-    let manifest = dir.join("NOPOINTS.tsv");
     // An infinite wall time is no budget to fill (it would ask for 2^32 samples)
-    std::fs::write(
-        &manifest,
-        "image\tscene\tsampler\tspp\twall_s\tuser_s\tmaxrss_MiB\tcamera_rays\tshadow_rays\n\
-         refs/nopoints_4.exr\tscenes/nopoints_4.pbrt\tas in scene\t4\tinf\t0.6\t10\t2304\t2304\n",
-    )
-    .unwrap();
-    let o = run(&[
-        "bench".as_ref(),
-        scene.as_os_str(),
-        "--ref".as_ref(),
-        reference.as_os_str(),
-        "--spp".as_ref(),
-        "1".as_ref(),
-        "--manifest".as_ref(),
-        manifest.as_os_str(),
-        "--equal-time".as_ref(),
-    ]);
+    let (scene, reference, manifest) = fixture("nopoints", "inf");
+    let o = bench_equal_time(&scene, &reference, &manifest);
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("has no pbrt-v3 point"), "{stderr}");
