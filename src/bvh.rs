@@ -484,16 +484,16 @@ impl Bvh {
         let tri_ray = WatertightRay::new(ray);
         self.traverse::<true>(ray, |first, count, all_triangles, ray| {
             if all_triangles {
-                for (k, group) in self.leaf_groups(first, count).iter().enumerate() {
-                    let lanes = (count - 4 * k as u32).min(4);
-                    if let Some((lane, t, data)) = group.closest(lanes, &tri_ray, &mut ray.t_max) {
-                        let hit = Hit {
-                            t,
-                            data,
-                            extra: 0.0,
-                        };
-                        best = Some((group.prim[lane], hit, Some((first as usize + k, lane))));
-                    }
+                let groups = self.leaf_groups(first, count);
+                if let Some((k, lane, t, data)) =
+                    tri4::leaf_closest(groups, count, &tri_ray, &mut ray.t_max)
+                {
+                    let hit = Hit {
+                        t,
+                        data,
+                        extra: 0.0,
+                    };
+                    best = Some((groups[k].prim[lane], hit, Some((first as usize + k, lane))));
                 }
             } else {
                 for &id in &self.refs[first as usize..][..count as usize] {
@@ -526,10 +526,7 @@ impl Bvh {
         let tri_ray = WatertightRay::new(&ray);
         self.traverse::<false>(&mut ray, |first, count, all_triangles, ray| {
             any = if all_triangles {
-                self.leaf_groups(first, count)
-                    .iter()
-                    .enumerate()
-                    .any(|(k, g)| g.any((count - 4 * k as u32).min(4), &tri_ray, ray.t_max))
+                tri4::leaf_any(self.leaf_groups(first, count), count, &tri_ray, ray.t_max)
             } else {
                 self.refs[first as usize..][..count as usize]
                     .iter()

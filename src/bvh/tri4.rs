@@ -1,7 +1,10 @@
-//! Leaf triangles four at a time: the watertight test of `shapes::triangle` run on four
-//! triangles in SIMD lanes with the same f32 operations per lane, so every lane's answer is
-//! bit-for-bit the scalar test's. Lanes are then accepted in order against the shrinking
-//! `t_max`, exactly as a scalar loop over the leaf would.
+//! Leaf triangles in groups of four: the watertight test of `shapes::triangle` run on four
+//! or, for two consecutive groups, eight triangles in SIMD lanes with the same f32
+//! operations per lane, so every lane's answer is bit-for-bit the scalar test's. Lanes are
+//! then accepted in order against the shrinking `t_max`, exactly as a scalar loop over the
+//! leaf would.
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
 use glam::{BVec4A, Vec3, Vec4};
 
@@ -41,164 +44,697 @@ impl TriGroup {
         self.v
             .map(|vertex| Vec3::new(vertex[0][lane], vertex[1][lane], vertex[2][lane]))
     }
+}
 
-    /// The closest hit among the first `n` lanes before `*t_max`, as (lane, t,
-    /// barycentrics); shortens `*t_max` to it.
-    #[inline(always)]
-    pub(super) fn closest(
-        &self,
-        n: u32,
-        r: &WatertightRay,
-        t_max: &mut f32,
-    ) -> Option<(usize, f32, Vec3)> {
-        let mut best = None;
-        let Some(h) = test_lanes(self, r, *t_max, lanes(n)) else {
-            for lane in 0..n as usize {
-                if let Some((t, b)) = intersect_watertight_with(self.vertices(lane), r, *t_max) {
-                    *t_max = t;
-                    best = Some((lane, t, b));
-                }
-            }
-            return best;
+/// The closest hit among the `count` triangles of a leaf's `groups` before `*t_max`, as
+/// (group, lane, t, barycentrics); shortens `*t_max` to it. The triangles are tested eight
+/// at a time (two groups), then four, each batch against the `t_max` its predecessors left.
+#[inline(always)]
+pub(super) fn leaf_closest(
+    groups: &[TriGroup],
+    count: u32,
+    r: &WatertightRay,
+    t_max: &mut f32,
+) -> Option<(usize, usize, f32, Vec3)> {
+    let mut best = None;
+    let mut k = 0;
+    while 4 * (k as u32) < count {
+        let left = count - 4 * k as u32;
+        let (taken, hit) = if left > 4 {
+            (
+                2,
+                closest::<Lanes8>(&groups[k..k + 2], left.min(8), r, t_max),
+            )
+        } else {
+            (1, closest::<Vec4>(&groups[k..k + 1], left, r, t_max))
         };
-        let mut mask = h.mask;
-        while mask != 0 {
-            let i = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            // The lane passed against the starting t_max; redo that comparison against the
-            // current one
-            let (det, t_scaled) = (h.det[i], h.t_scaled[i]);
-            let t_max_det = *t_max * det;
-            if (det < 0.0 && t_scaled < t_max_det) || (det > 0.0 && t_scaled > t_max_det) {
-                continue;
-            }
-            let inv_det = 1.0 / det;
-            let t = t_scaled * inv_det;
-            *t_max = t;
-            let b = Vec3::new(h.e0[i] * inv_det, h.e1[i] * inv_det, h.e2[i] * inv_det);
-            best = Some((i, t, b));
+        if let Some((i, t, b)) = hit {
+            best = Some((k + i / 4, i % 4, t, b));
         }
-        best
+        k += taken;
     }
+    best
+}
 
-    /// Whether any of the first `n` lanes is hit before `t_max`.
-    #[inline(always)]
-    pub(super) fn any(&self, n: u32, r: &WatertightRay, t_max: f32) -> bool {
-        match test_lanes(self, r, t_max, lanes(n)) {
-            Some(h) => h.mask != 0,
-            None => (0..n as usize)
-                .any(|lane| intersect_watertight_with(self.vertices(lane), r, t_max).is_some()),
+/// Whether any of the `count` triangles of a leaf's `groups` is hit before `t_max`.
+#[inline(always)]
+pub(super) fn leaf_any(groups: &[TriGroup], count: u32, r: &WatertightRay, t_max: f32) -> bool {
+    let mut k = 0;
+    while 4 * (k as u32) < count {
+        let left = count - 4 * k as u32;
+        let (taken, hit) = if left > 4 {
+            (2, any::<Lanes8>(&groups[k..k + 2], left.min(8), r, t_max))
+        } else {
+            (1, any::<Vec4>(&groups[k..k + 1], left, r, t_max))
+        };
+        if hit {
+            return true;
         }
+        k += taken;
+    }
+    false
+}
+
+/// Lane `i` of consecutive `groups`: its vertices.
+fn vertices(groups: &[TriGroup], i: usize) -> [Vec3; 3] {
+    groups[i / 4].vertices(i % 4)
+}
+
+/// The closest hit among the first `n` lanes of `groups` (`W::WIDTH / 4` of them) before
+/// `*t_max`, as (lane, t, barycentrics); shortens `*t_max` to it.
+#[inline(always)]
+fn closest<W: Lanes>(
+    groups: &[TriGroup],
+    n: u32,
+    r: &WatertightRay,
+    t_max: &mut f32,
+) -> Option<(usize, f32, Vec3)> {
+    let mut best = None;
+    let Some(h) = test_lanes::<W>(groups, r, *t_max, W::first(n)) else {
+        for lane in 0..n as usize {
+            if let Some((t, b)) = intersect_watertight_with(vertices(groups, lane), r, *t_max) {
+                *t_max = t;
+                best = Some((lane, t, b));
+            }
+        }
+        return best;
+    };
+    let mut mask = h.mask;
+    while mask != 0 {
+        let i = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        // The lane passed against the starting t_max; redo that comparison against the
+        // current one
+        let (det, t_scaled) = (h.det.lane(i), h.t_scaled.lane(i));
+        let t_max_det = *t_max * det;
+        if (det < 0.0 && t_scaled < t_max_det) || (det > 0.0 && t_scaled > t_max_det) {
+            continue;
+        }
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        *t_max = t;
+        let b = Vec3::new(
+            h.e0.lane(i) * inv_det,
+            h.e1.lane(i) * inv_det,
+            h.e2.lane(i) * inv_det,
+        );
+        best = Some((i, t, b));
+    }
+    best
+}
+
+/// Whether any of the first `n` lanes of `groups` is hit before `t_max`.
+#[inline(always)]
+fn any<W: Lanes>(groups: &[TriGroup], n: u32, r: &WatertightRay, t_max: f32) -> bool {
+    match test_lanes::<W>(groups, r, t_max, W::first(n)) {
+        Some(h) => h.mask != 0,
+        None => (0..n as usize)
+            .any(|lane| intersect_watertight_with(vertices(groups, lane), r, t_max).is_some()),
     }
 }
 
 /// What [`test_lanes`] keeps of each lane to finish the test in order.
-struct LaneHits {
+struct LaneHits<W> {
     /// Bit `i` set when lane `i` passes the test against the starting `t_max`.
     mask: u32,
-    e0: Vec4,
-    e1: Vec4,
-    e2: Vec4,
-    det: Vec4,
-    t_scaled: Vec4,
+    e0: W,
+    e1: W,
+    e2: W,
+    det: W,
+    t_scaled: W,
 }
 
-impl LaneHits {
+impl<W: Lanes> LaneHits<W> {
     /// No lane passes (the other fields are then never read).
-    const NONE: LaneHits = LaneHits {
-        mask: 0,
-        e0: Vec4::ZERO,
-        e1: Vec4::ZERO,
-        e2: Vec4::ZERO,
-        det: Vec4::ZERO,
-        t_scaled: Vec4::ZERO,
-    };
+    fn none() -> LaneHits<W> {
+        let zero = W::splat(0.0);
+        LaneHits {
+            mask: 0,
+            e0: zero,
+            e1: zero,
+            e2: zero,
+            det: zero,
+            t_scaled: zero,
+        }
+    }
 }
 
-/// Lanes `0..n`.
+/// The watertight test on the `valid` lanes of `groups` against `t_max`; `None` when a valid
+/// lane has an edge function of exactly zero, where the scalar test recomputes in f64 (the
+/// caller then runs it lane by lane).
 #[inline(always)]
-fn lanes(n: u32) -> BVec4A {
-    BVec4A::new(n > 0, n > 1, n > 2, n > 3)
-}
-
-/// The watertight test on the `valid` lanes against `t_max`; `None` when a valid lane has an
-/// edge function of exactly zero, where the scalar test recomputes in f64 (the caller then
-/// runs it lane by lane).
-#[inline(always)]
-fn test_lanes(g: &TriGroup, r: &WatertightRay, t_max: f32, valid: BVec4A) -> Option<LaneHits> {
+fn test_lanes<W: Lanes>(
+    groups: &[TriGroup],
+    r: &WatertightRay,
+    t_max: f32,
+    valid: W::Mask,
+) -> Option<LaneHits<W>> {
     let o = r.o.to_array();
-    let (ox, oy, oz) = (
-        Vec4::splat(o[r.kx]),
-        Vec4::splat(o[r.ky]),
-        Vec4::splat(o[r.kz]),
-    );
-    let (sx, sy, sz) = (Vec4::splat(r.sx), Vec4::splat(r.sy), Vec4::splat(r.sz));
+    let (ox, oy, oz) = (W::splat(o[r.kx]), W::splat(o[r.ky]), W::splat(o[r.kz]));
+    let (sx, sy, sz) = (W::splat(r.sx), W::splat(r.sy), W::splat(r.sz));
     // Translate vertices based on ray origin, and permute
     let translate = |j: usize| {
-        let v = &g.v[j];
-        (v[r.kx] - ox, v[r.ky] - oy, v[r.kz] - oz)
+        (
+            W::load(groups, j, r.kx) - ox,
+            W::load(groups, j, r.ky) - oy,
+            W::load(groups, j, r.kz) - oz,
+        )
     };
     let (mut p0x, mut p0y, mut p0z) = translate(0);
     let (mut p1x, mut p1y, mut p1z) = translate(1);
     let (mut p2x, mut p2y, mut p2z) = translate(2);
     // Apply shear transformation to translated vertex positions
-    p0x += sx * p0z;
-    p0y += sy * p0z;
-    p1x += sx * p1z;
-    p1y += sy * p1z;
-    p2x += sx * p2z;
-    p2y += sy * p2z;
+    p0x = p0x + sx * p0z;
+    p0y = p0y + sy * p0z;
+    p1x = p1x + sx * p1z;
+    p1y = p1y + sy * p1z;
+    p2x = p2x + sx * p2z;
+    p2y = p2y + sy * p2z;
     // Compute edge function coefficients
     let e0 = p1x * p2y - p1y * p2x;
     let e1 = p2x * p0y - p2y * p0x;
     let e2 = p0x * p1y - p0y * p1x;
-    let zero = Vec4::ZERO;
-    if ((e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)) & valid).any() {
+    let zero = W::splat(0.0);
+    if W::any((e0.eq(zero) | e1.eq(zero) | e2.eq(zero)) & valid) {
         return None;
     }
     // Perform triangle edge and determinant tests
-    let mixed_signs = (e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero))
-        & (e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero));
+    let mixed_signs =
+        (e0.lt(zero) | e1.lt(zero) | e2.lt(zero)) & (e0.gt(zero) | e1.gt(zero) | e2.gt(zero));
     let det = e0 + e1 + e2;
-    if !(valid & !mixed_signs).any() {
+    if !W::any(valid & !mixed_signs) {
         // Every lane's ray passes outside its triangle: the rest could only reject them
-        return Some(LaneHits::NONE);
+        return Some(LaneHits::none());
     }
     // Compute scaled hit distance and test against the ray's t range
-    p0z *= sz;
-    p1z *= sz;
-    p2z *= sz;
+    p0z = p0z * sz;
+    p1z = p1z * sz;
+    p2z = p2z * sz;
     let t_scaled = e0 * p0z + e1 * p1z + e2 * p2z;
-    let t_max_det = Vec4::splat(t_max) * det;
-    let out_neg = det.cmplt(zero) & (t_scaled.cmpge(zero) | t_scaled.cmplt(t_max_det));
-    let out_pos = det.cmpgt(zero) & (t_scaled.cmple(zero) | t_scaled.cmpgt(t_max_det));
-    let in_range = valid & !(mixed_signs | det.cmpeq(zero) | out_neg | out_pos);
-    if !in_range.any() {
+    let t_max_det = W::splat(t_max) * det;
+    let out_neg = det.lt(zero) & (t_scaled.ge(zero) | t_scaled.lt(t_max_det));
+    let out_pos = det.gt(zero) & (t_scaled.le(zero) | t_scaled.gt(t_max_det));
+    let in_range = valid & !(mixed_signs | det.eq(zero) | out_neg | out_pos);
+    if !W::any(in_range) {
         // No lane hits within the ray's range: the error bound could only reject more
-        return Some(LaneHits::NONE);
+        return Some(LaneHits::none());
     }
-    let inv_det = Vec4::ONE / det;
+    let inv_det = W::splat(1.0) / det;
     let t = t_scaled * inv_det;
     // Ensure that the computed t is conservatively greater than zero
     let max_zt = p0z.abs().max(p1z.abs()).max(p2z.abs());
-    let delta_z = Vec4::splat(gamma(3)) * max_zt;
+    let delta_z = W::splat(gamma(3)) * max_zt;
     let max_xt = p0x.abs().max(p1x.abs()).max(p2x.abs());
     let max_yt = p0y.abs().max(p1y.abs()).max(p2y.abs());
-    let delta_x = Vec4::splat(gamma(5)) * (max_xt + max_zt);
-    let delta_y = Vec4::splat(gamma(5)) * (max_yt + max_zt);
-    let delta_e = Vec4::splat(2.0)
-        * (Vec4::splat(gamma(2)) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    let delta_x = W::splat(gamma(5)) * (max_xt + max_zt);
+    let delta_y = W::splat(gamma(5)) * (max_yt + max_zt);
+    let delta_e = W::splat(2.0)
+        * (W::splat(gamma(2)) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
     let max_e = e0.abs().max(e1.abs()).max(e2.abs());
-    let delta_t = Vec4::splat(3.0)
-        * (Vec4::splat(gamma(3)) * max_e * max_zt + delta_e * max_zt + delta_z * max_e)
+    let delta_t = W::splat(3.0)
+        * (W::splat(gamma(3)) * max_e * max_zt + delta_e * max_zt + delta_z * max_e)
         * inv_det.abs();
-    let reject = mixed_signs | det.cmpeq(zero) | out_neg | out_pos | t.cmple(delta_t);
+    let reject = mixed_signs | det.eq(zero) | out_neg | out_pos | t.le(delta_t);
     Some(LaneHits {
-        mask: (valid & !reject).bitmask(),
+        mask: W::bitmask(valid & !reject),
         e0,
         e1,
         e2,
         det,
         t_scaled,
     })
+}
+
+/// The lane operations [`test_lanes`] runs: IEEE f32 arithmetic lane by lane, `max` as SSE's
+/// (`a > b ? a : b`, so the second operand when either is NaN), and ordered comparisons.
+trait Lanes:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    type Mask: Copy
+        + BitAnd<Output = Self::Mask>
+        + BitOr<Output = Self::Mask>
+        + Not<Output = Self::Mask>;
+    fn splat(v: f32) -> Self;
+    /// The `axis` coordinates of vertex `j` of the triangles of `groups`, four per group.
+    fn load(groups: &[TriGroup], j: usize, axis: usize) -> Self;
+    fn lane(self, i: usize) -> f32;
+    fn abs(self) -> Self;
+    fn max(self, other: Self) -> Self;
+    fn eq(self, other: Self) -> Self::Mask;
+    fn lt(self, other: Self) -> Self::Mask;
+    fn le(self, other: Self) -> Self::Mask;
+    fn gt(self, other: Self) -> Self::Mask;
+    fn ge(self, other: Self) -> Self::Mask;
+    /// Lanes `0..n`.
+    fn first(n: u32) -> Self::Mask;
+    fn any(mask: Self::Mask) -> bool;
+    /// Bit `i` set for lane `i` in `mask`.
+    fn bitmask(mask: Self::Mask) -> u32;
+}
+
+impl Lanes for Vec4 {
+    type Mask = BVec4A;
+    #[inline(always)]
+    fn splat(v: f32) -> Vec4 {
+        Vec4::splat(v)
+    }
+    #[inline(always)]
+    fn load(groups: &[TriGroup], j: usize, axis: usize) -> Vec4 {
+        groups[0].v[j][axis]
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> f32 {
+        self[i]
+    }
+    #[inline(always)]
+    fn abs(self) -> Vec4 {
+        Vec4::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Vec4) -> Vec4 {
+        Vec4::max(self, other)
+    }
+    #[inline(always)]
+    fn eq(self, other: Vec4) -> BVec4A {
+        self.cmpeq(other)
+    }
+    #[inline(always)]
+    fn lt(self, other: Vec4) -> BVec4A {
+        self.cmplt(other)
+    }
+    #[inline(always)]
+    fn le(self, other: Vec4) -> BVec4A {
+        self.cmple(other)
+    }
+    #[inline(always)]
+    fn gt(self, other: Vec4) -> BVec4A {
+        self.cmpgt(other)
+    }
+    #[inline(always)]
+    fn ge(self, other: Vec4) -> BVec4A {
+        self.cmpge(other)
+    }
+    #[inline(always)]
+    fn first(n: u32) -> BVec4A {
+        BVec4A::new(n > 0, n > 1, n > 2, n > 3)
+    }
+    #[inline(always)]
+    fn any(mask: BVec4A) -> bool {
+        mask.any()
+    }
+    #[inline(always)]
+    fn bitmask(mask: BVec4A) -> u32 {
+        mask.bitmask()
+    }
+}
+
+/// Eight lanes: AVX registers where the build has AVX, else two four-lane halves.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+type Lanes8 = avx::Avx8;
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+type Lanes8 = Halves;
+
+/// Eight lanes as two four-lane halves, for CPUs without AVX.
+#[cfg_attr(
+    all(target_arch = "x86_64", target_feature = "avx", not(test)),
+    allow(dead_code)
+)]
+#[derive(Clone, Copy, Debug)]
+struct Halves([Vec4; 2]);
+
+/// [`Halves`]' mask.
+#[cfg_attr(
+    all(target_arch = "x86_64", target_feature = "avx", not(test)),
+    allow(dead_code)
+)]
+#[derive(Clone, Copy, Debug)]
+struct HalvesMask([BVec4A; 2]);
+
+#[cfg_attr(
+    all(target_arch = "x86_64", target_feature = "avx", not(test)),
+    allow(dead_code)
+)]
+impl Halves {
+    #[inline(always)]
+    fn zip(self, other: Halves, f: impl Fn(Vec4, Vec4) -> Vec4) -> Halves {
+        Halves([f(self.0[0], other.0[0]), f(self.0[1], other.0[1])])
+    }
+    #[inline(always)]
+    fn compare(self, other: Halves, f: impl Fn(Vec4, Vec4) -> BVec4A) -> HalvesMask {
+        HalvesMask([f(self.0[0], other.0[0]), f(self.0[1], other.0[1])])
+    }
+}
+
+macro_rules! halves_ops {
+    ($($t:ident $trait:ident $f:ident;)*) => {$(
+        impl $trait for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn $f(self, other: $t) -> $t {
+                $t([self.0[0].$f(other.0[0]), self.0[1].$f(other.0[1])])
+            }
+        }
+    )*};
+}
+halves_ops! {
+    Halves Add add;
+    Halves Sub sub;
+    Halves Mul mul;
+    Halves Div div;
+    HalvesMask BitAnd bitand;
+    HalvesMask BitOr bitor;
+}
+
+impl Not for HalvesMask {
+    type Output = HalvesMask;
+    #[inline(always)]
+    fn not(self) -> HalvesMask {
+        HalvesMask([!self.0[0], !self.0[1]])
+    }
+}
+
+impl Lanes for Halves {
+    type Mask = HalvesMask;
+    #[inline(always)]
+    fn splat(v: f32) -> Halves {
+        Halves([Vec4::splat(v); 2])
+    }
+    #[inline(always)]
+    fn load(groups: &[TriGroup], j: usize, axis: usize) -> Halves {
+        Halves([groups[0].v[j][axis], groups[1].v[j][axis]])
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> f32 {
+        self.0[i / 4][i % 4]
+    }
+    #[inline(always)]
+    fn abs(self) -> Halves {
+        Halves(self.0.map(Vec4::abs))
+    }
+    #[inline(always)]
+    fn max(self, other: Halves) -> Halves {
+        self.zip(other, Vec4::max)
+    }
+    #[inline(always)]
+    fn eq(self, other: Halves) -> HalvesMask {
+        self.compare(other, Vec4::cmpeq)
+    }
+    #[inline(always)]
+    fn lt(self, other: Halves) -> HalvesMask {
+        self.compare(other, Vec4::cmplt)
+    }
+    #[inline(always)]
+    fn le(self, other: Halves) -> HalvesMask {
+        self.compare(other, Vec4::cmple)
+    }
+    #[inline(always)]
+    fn gt(self, other: Halves) -> HalvesMask {
+        self.compare(other, Vec4::cmpgt)
+    }
+    #[inline(always)]
+    fn ge(self, other: Halves) -> HalvesMask {
+        self.compare(other, Vec4::cmpge)
+    }
+    #[inline(always)]
+    fn first(n: u32) -> HalvesMask {
+        HalvesMask([Vec4::first(n), Vec4::first(n.saturating_sub(4))])
+    }
+    #[inline(always)]
+    fn any(mask: HalvesMask) -> bool {
+        (mask.0[0] | mask.0[1]).any()
+    }
+    #[inline(always)]
+    fn bitmask(mask: HalvesMask) -> u32 {
+        mask.0[0].bitmask() | mask.0[1].bitmask() << 4
+    }
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+mod avx {
+    //! Eight lanes in AVX registers, with the operations the SSE forms of [`Vec4`] use.
+    //!
+    //! SAFETY (every `unsafe` block here): the build enables AVX (the module's cfg), so the
+    //! CPU running this has it.
+
+    use std::arch::x86_64::{
+        __m256, _mm256_add_ps, _mm256_and_ps, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_div_ps,
+        _mm256_max_ps, _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_set1_epi32,
+        _mm256_set1_ps, _mm256_set_m128, _mm256_setr_ps, _mm256_sub_ps, _mm256_xor_ps, _CMP_EQ_OQ,
+        _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ,
+    };
+    use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
+
+    use super::{Lanes, TriGroup};
+
+    #[derive(Clone, Copy, Debug)]
+    pub(super) struct Avx8(__m256);
+
+    /// An [`Avx8`] comparison: all bits set in a lane that holds.
+    #[derive(Clone, Copy, Debug)]
+    pub(super) struct Avx8Mask(__m256);
+
+    macro_rules! avx_ops {
+        ($($t:ident $trait:ident $f:ident $intrinsic:ident;)*) => {$(
+            impl $trait for $t {
+                type Output = $t;
+                #[inline(always)]
+                fn $f(self, other: $t) -> $t {
+                    $t(unsafe { $intrinsic(self.0, other.0) })
+                }
+            }
+        )*};
+    }
+    avx_ops! {
+        Avx8 Add add _mm256_add_ps;
+        Avx8 Sub sub _mm256_sub_ps;
+        Avx8 Mul mul _mm256_mul_ps;
+        Avx8 Div div _mm256_div_ps;
+        Avx8Mask BitAnd bitand _mm256_and_ps;
+        Avx8Mask BitOr bitor _mm256_or_ps;
+    }
+
+    /// All bits of every lane set.
+    #[inline(always)]
+    fn ones() -> __m256 {
+        unsafe { _mm256_castsi256_ps(_mm256_set1_epi32(-1)) }
+    }
+
+    impl Not for Avx8Mask {
+        type Output = Avx8Mask;
+        #[inline(always)]
+        fn not(self) -> Avx8Mask {
+            Avx8Mask(unsafe { _mm256_xor_ps(self.0, ones()) })
+        }
+    }
+
+    impl Avx8 {
+        #[inline(always)]
+        fn compare<const OP: i32>(self, other: Avx8) -> Avx8Mask {
+            Avx8Mask(unsafe { _mm256_cmp_ps::<OP>(self.0, other.0) })
+        }
+    }
+
+    impl Lanes for Avx8 {
+        type Mask = Avx8Mask;
+        #[inline(always)]
+        fn splat(v: f32) -> Avx8 {
+            Avx8(unsafe { _mm256_set1_ps(v) })
+        }
+        #[inline(always)]
+        fn load(groups: &[TriGroup], j: usize, axis: usize) -> Avx8 {
+            let half = |g: &TriGroup| g.v[j][axis].into();
+            Avx8(unsafe { _mm256_set_m128(half(&groups[1]), half(&groups[0])) })
+        }
+        #[inline(always)]
+        fn lane(self, i: usize) -> f32 {
+            // SAFETY: an `__m256` is eight `f32`s
+            let lanes = unsafe { std::mem::transmute::<__m256, [f32; 8]>(self.0) };
+            lanes[i]
+        }
+        #[inline(always)]
+        fn abs(self) -> Avx8 {
+            Avx8(unsafe { _mm256_and_ps(self.0, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX))) })
+        }
+        #[inline(always)]
+        fn max(self, other: Avx8) -> Avx8 {
+            Avx8(unsafe { _mm256_max_ps(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn eq(self, other: Avx8) -> Avx8Mask {
+            self.compare::<_CMP_EQ_OQ>(other)
+        }
+        #[inline(always)]
+        fn lt(self, other: Avx8) -> Avx8Mask {
+            self.compare::<_CMP_LT_OQ>(other)
+        }
+        #[inline(always)]
+        fn le(self, other: Avx8) -> Avx8Mask {
+            self.compare::<_CMP_LE_OQ>(other)
+        }
+        #[inline(always)]
+        fn gt(self, other: Avx8) -> Avx8Mask {
+            self.compare::<_CMP_GT_OQ>(other)
+        }
+        #[inline(always)]
+        fn ge(self, other: Avx8) -> Avx8Mask {
+            self.compare::<_CMP_GE_OQ>(other)
+        }
+        #[inline(always)]
+        fn first(n: u32) -> Avx8Mask {
+            let lanes = unsafe { _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0) };
+            Avx8(lanes).compare::<_CMP_LT_OQ>(Avx8::splat(n.min(8) as f32))
+        }
+        #[inline(always)]
+        fn any(mask: Avx8Mask) -> bool {
+            Avx8::bitmask(mask) != 0
+        }
+        #[inline(always)]
+        fn bitmask(mask: Avx8Mask) -> u32 {
+            unsafe { _mm256_movemask_ps(mask.0) as u32 }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Ray;
+    use crate::rng::Rng;
+
+    /// `(lane, t, barycentrics)` as bits, to compare results exactly.
+    fn bits(hit: Option<(usize, f32, Vec3)>) -> Option<(usize, u32, [u32; 3])> {
+        hit.map(|(i, t, b)| (i, t.to_bits(), b.to_array().map(f32::to_bits)))
+    }
+
+    /// The scalar test over the first `n` triangles in order, shortening `t_max`.
+    fn scalar(
+        tris: &[[Vec3; 3]],
+        n: usize,
+        r: &WatertightRay,
+        t_max: f32,
+    ) -> Option<(usize, f32, Vec3)> {
+        let mut t_max = t_max;
+        let mut best = None;
+        for (i, &p) in tris[..n].iter().enumerate() {
+            if let Some((t, b)) = intersect_watertight_with(p, r, t_max) {
+                t_max = t;
+                best = Some((i, t, b));
+            }
+        }
+        best
+    }
+
+    /// Every lane width gives the scalar watertight test's closest hit and any-hit answer,
+    /// bit for bit: eight lanes in AVX (where the build has it) and in halves, four lanes,
+    /// and whole leaves of up to 16 triangles. The triangles share vertices and edges on a
+    /// grid of whole coordinates and some are degenerate, and rays along the axes through
+    /// those coordinates hit edges exactly, where the scalar test recomputes in f64.
+    #[test]
+    fn lane_widths_agree_with_the_scalar_test() {
+        let mut rng = Rng::with_sequence(11);
+        let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.uniform_f32();
+        let (mut hits, mut fallbacks) = (0, 0);
+        for k in 0..6000 {
+            let mut tris = [[Vec3::ZERO; 3]; 16];
+            for (i, tri) in tris.iter_mut().enumerate() {
+                for p in tri.iter_mut() {
+                    *p = Vec3::new(f(-2.0, 2.0), f(-2.0, 2.0), f(-2.0, 2.0));
+                    if (k + i) % 3 == 0 {
+                        *p = p.round();
+                    }
+                }
+                if (k + i) % 11 == 0 {
+                    tri[2] = tri[0].lerp(tri[1], 0.5);
+                }
+            }
+            let groups: Vec<TriGroup> = tris
+                .chunks(4)
+                .enumerate()
+                .map(|(g, c)| {
+                    TriGroup::new(
+                        c,
+                        &[
+                            4 * g as u32,
+                            4 * g as u32 + 1,
+                            4 * g as u32 + 2,
+                            4 * g as u32 + 3,
+                        ],
+                    )
+                })
+                .collect();
+            let mut o = Vec3::new(f(-3.0, 3.0), f(-3.0, 3.0), f(-3.0, 3.0));
+            // Towards a point near one of the triangles
+            let aim = tris[k % 7];
+            let mut d = (aim[0] + aim[1] + aim[2]) / 3.0 - o
+                + Vec3::new(f(-0.3, 0.3), f(-0.3, 0.3), f(-0.3, 0.3));
+            if k % 3 == 0 {
+                o = o.round();
+                d = Vec3::ZERO;
+                d[k % 9 / 3] = if k % 2 == 0 { 1.0 } else { -1.0 };
+            } else if k % 3 == 1 && k % 2 == 0 {
+                // From a point on the triangle, where only the bound on t's error rejects
+                let (u, v) = (f(0.0, 0.5), f(0.0, 0.5));
+                o = aim[0] + u * (aim[1] - aim[0]) + v * (aim[2] - aim[0]);
+            }
+            let ray = Ray::new(o, d);
+            let r = WatertightRay::new(&ray);
+            let t_max = if k % 4 == 0 {
+                f32::INFINITY
+            } else {
+                f(0.0, 6.0)
+            };
+            let n = 1 + k % 8;
+            let want = scalar(&tris, n, &r, t_max);
+            hits += usize::from(want.is_some());
+            if test_lanes::<Vec4>(&groups[..1], &r, t_max, Vec4::first(n as u32)).is_none() {
+                fallbacks += 1;
+            }
+            let mut t = t_max;
+            assert_eq!(
+                bits(closest::<Lanes8>(&groups[..2], n as u32, &r, &mut t)),
+                bits(want),
+                "ray {o} {d}, {n} lanes"
+            );
+            let mut t_halves = t_max;
+            assert_eq!(
+                bits(closest::<Halves>(&groups[..2], n as u32, &r, &mut t_halves)),
+                bits(want)
+            );
+            assert_eq!(t.to_bits(), t_halves.to_bits());
+            assert_eq!(
+                any::<Lanes8>(&groups[..2], n as u32, &r, t_max),
+                want.is_some()
+            );
+            assert_eq!(
+                any::<Halves>(&groups[..2], n as u32, &r, t_max),
+                want.is_some()
+            );
+            if n <= 4 {
+                let mut t = t_max;
+                assert_eq!(
+                    bits(closest::<Vec4>(&groups[..1], n as u32, &r, &mut t)),
+                    bits(want)
+                );
+                assert_eq!(
+                    any::<Vec4>(&groups[..1], n as u32, &r, t_max),
+                    want.is_some()
+                );
+            }
+            // Whole leaves: batches of eight, then four
+            let count = 1 + k % 16;
+            let want = scalar(&tris, count, &r, t_max).map(|(i, t, b)| (i / 4, i % 4, t, b));
+            let mut t = t_max;
+            let got = leaf_closest(&groups[..count.div_ceil(4)], count as u32, &r, &mut t);
+            let as_bits = |h: Option<(usize, usize, f32, Vec3)>| {
+                h.map(|(g, i, t, b)| (g, i, t.to_bits(), b.to_array().map(f32::to_bits)))
+            };
+            assert_eq!(as_bits(got), as_bits(want));
+            assert_eq!(
+                leaf_any(&groups[..count.div_ceil(4)], count as u32, &r, t_max),
+                want.is_some()
+            );
+        }
+        assert!(hits > 1500, "only {hits} hits");
+        assert!(fallbacks > 100, "only {fallbacks} edge fallbacks");
+    }
 }
