@@ -202,18 +202,22 @@ struct Pixel {
     filter_weight_sum: f32,
 }
 
-/// A tile pixel: pbrt-v3's `FilmTilePixel` with an RGB spectrum.
+/// A tile pixel: pbrt-v3's `FilmTilePixel` with an RGB spectrum, its weighted RGB sums and
+/// filter weight sum in one vector, loaded and stored whole. (Consecutive samples of a pixel
+/// update the same pixels: a whole-vector load then takes the value the last store left
+/// straight from that store.)
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct TilePixel {
-    contrib_sum: [f32; 3],
-    filter_weight_sum: f32,
+    sums: Vec4,
 }
 
 impl TilePixel {
-    #[inline(always)]
-    fn sums(&self) -> Vec4 {
-        let [r, g, b] = self.contrib_sum;
-        Vec4::new(r, g, b, self.filter_weight_sum)
+    fn contrib_sum(&self) -> [f32; 3] {
+        self.sums.truncate().to_array()
+    }
+
+    fn filter_weight_sum(&self) -> f32 {
+        self.sums.w
     }
 }
 
@@ -485,12 +489,12 @@ impl Film {
                 let fi = self.cropped_pixel_bounds.offset(p);
                 // Merge the tile pixel into the film pixel, converting RGB to XYZ
                 let tp = &tile.pixels[ti];
-                let xyz = rgb_to_xyz(tp.contrib_sum);
+                let xyz = rgb_to_xyz(tp.contrib_sum());
                 let fp = &mut self.pixels[fi];
                 for (sum, v) in fp.xyz.iter_mut().zip(xyz) {
                     *sum += v;
                 }
-                fp.filter_weight_sum += tp.filter_weight_sum;
+                fp.filter_weight_sum += tp.filter_weight_sum();
                 if let (Some(fs), Some(ts)) = (self.stats.as_mut(), tile.stats.as_ref()) {
                     fs[fi].merge(&ts[ti]);
                 }
@@ -661,16 +665,17 @@ impl FilmTile {
         // values (p_film is finite), at most the table's last entry
         let table_w = FILTER_TABLE_WIDTH as f32;
         let last = (FILTER_TABLE_WIDTH - 1) as f32;
-        let offsets = |first: i32, discrete: f32, inv_radius: f32, n: usize| {
-            let mut out = [0u8; N];
-            for (i, slot) in out[..n].iter_mut().enumerate() {
+        // (Filled in place: a table moved as a whole right after its bytes are stored would
+        // wait for the stores to reach the cache.)
+        let offsets = |out: &mut [u8], first: i32, discrete: f32, inv_radius: f32| {
+            for (i, slot) in out.iter_mut().enumerate() {
                 let f = ((first + i as i32) as f32 - discrete) * inv_radius * table_w;
                 *slot = f.abs().min(last) as u8;
             }
-            out
         };
-        let ifx = offsets(p0.x, p_discrete.x, self.inv_filter_radius.x, nx);
-        let ify = offsets(p0.y, p_discrete.y, self.inv_filter_radius.y, ny);
+        let (mut ifx, mut ify) = ([0u8; N], [0u8; N]);
+        offsets(&mut ifx[..nx], p0.x, p_discrete.x, self.inv_filter_radius.x);
+        offsets(&mut ify[..ny], p0.y, p_discrete.y, self.inv_filter_radius.y);
 
         // Loop over filter support and add sample to pixel arrays. A pixel's four sums are
         // updated together: lane by lane the products and sums are the scalar ones (the
@@ -690,9 +695,7 @@ impl FilmTile {
                 let filter_weight = table_row[usize::from(ix) % FILTER_TABLE_WIDTH];
                 // Update pixel values with filtered sample contribution
                 let weight = sample_weight1 * filter_weight;
-                let [r, g, b, w] = (pixel.sums() + l1 * weight).to_array();
-                pixel.contrib_sum = [r, g, b];
-                pixel.filter_weight_sum = w;
+                pixel.sums += l1 * weight;
             }
         }
 
@@ -854,18 +857,18 @@ mod tests {
         };
         let b = t.pixel_bounds();
         let get = |t: &FilmTile, x: i32, y: i32| t.pixels[b.offset(IVec2::new(x, y))];
-        assert_eq!(get(&t, 4, 4).filter_weight_sum, w(0, 0));
-        assert_eq!(get(&t, 5, 4).filter_weight_sum, w(1, 0));
-        assert_eq!(get(&t, 3, 6).filter_weight_sum, w(1, 2));
+        assert_eq!(get(&t, 4, 4).filter_weight_sum(), w(0, 0));
+        assert_eq!(get(&t, 5, 4).filter_weight_sum(), w(1, 0));
+        assert_eq!(get(&t, 3, 6).filter_weight_sum(), w(1, 2));
         // |dx| = 2 is inside floor(x + r) + 1, gets the last table entry.
-        assert_eq!(get(&t, 6, 6).filter_weight_sum, tri(15) * tri(15));
-        assert_eq!(get(&t, 7, 4).filter_weight_sum, 0.0);
-        assert_eq!(get(&t, 4, 4).contrib_sum, [w(0, 0); 3]);
+        assert_eq!(get(&t, 6, 6).filter_weight_sum(), tri(15) * tri(15));
+        assert_eq!(get(&t, 7, 4).filter_weight_sum(), 0.0);
+        assert_eq!(get(&t, 4, 4).contrib_sum(), [w(0, 0); 3]);
         // Sample weight scales the contribution but not the weight sum.
         let mut t2 = f.tile(f.sample_bounds());
         t2.add_sample(Vec2::new(4.5, 4.5), Vec3::ONE, 0.5);
-        assert_eq!(get(&t2, 4, 4).filter_weight_sum, w(0, 0));
-        assert_eq!(get(&t2, 4, 4).contrib_sum, [0.5 * w(0, 0); 3]);
+        assert_eq!(get(&t2, 4, 4).filter_weight_sum(), w(0, 0));
+        assert_eq!(get(&t2, 4, 4).contrib_sum(), [0.5 * w(0, 0); 3]);
         f.merge_tile(t2);
         let img = f.image();
         assert!((img.get(4, 4)[1] - 0.5).abs() < 1e-6);
