@@ -47,8 +47,8 @@ impl TriGroup {
 }
 
 /// The closest hit among the `count` triangles of a leaf's `groups` before `*t_max`, as
-/// (group, lane, t, barycentrics); shortens `*t_max` to it. The triangles are tested eight
-/// at a time (two groups), then four, each batch against the `t_max` its predecessors left.
+/// (group, lane, t, barycentrics); shortens `*t_max` to it. The triangles are tested in
+/// [`batches`], each against the `t_max` its predecessors left.
 #[inline(always)]
 pub(super) fn leaf_closest(
     groups: &[TriGroup],
@@ -57,21 +57,16 @@ pub(super) fn leaf_closest(
     t_max: &mut f32,
 ) -> Option<(usize, usize, f32, Vec3)> {
     let mut best = None;
-    let mut k = 0;
-    while 4 * (k as u32) < count {
-        let left = count - 4 * k as u32;
-        let (taken, hit) = if left > 4 {
-            (
-                2,
-                closest::<Lanes8>(&groups[k..k + 2], left.min(8), r, t_max),
-            )
+    for (k, taken, n) in batches(count) {
+        let batch = &groups[k..k + taken];
+        let hit = if taken == 2 {
+            closest::<Lanes8>(batch, n, r, t_max)
         } else {
-            (1, closest::<Vec4>(&groups[k..k + 1], left, r, t_max))
+            closest::<Vec4>(batch, n, r, t_max)
         };
         if let Some((i, t, b)) = hit {
             best = Some((k + i / 4, i % 4, t, b));
         }
-        k += taken;
     }
     best
 }
@@ -79,20 +74,25 @@ pub(super) fn leaf_closest(
 /// Whether any of the `count` triangles of a leaf's `groups` is hit before `t_max`.
 #[inline(always)]
 pub(super) fn leaf_any(groups: &[TriGroup], count: u32, r: &WatertightRay, t_max: f32) -> bool {
-    let mut k = 0;
-    while 4 * (k as u32) < count {
-        let left = count - 4 * k as u32;
-        let (taken, hit) = if left > 4 {
-            (2, any::<Lanes8>(&groups[k..k + 2], left.min(8), r, t_max))
+    batches(count).any(|(k, taken, n)| {
+        let batch = &groups[k..k + taken];
+        if taken == 2 {
+            any::<Lanes8>(batch, n, r, t_max)
         } else {
-            (1, any::<Vec4>(&groups[k..k + 1], left, r, t_max))
-        };
-        if hit {
-            return true;
+            any::<Vec4>(batch, n, r, t_max)
         }
-        k += taken;
-    }
-    false
+    })
+}
+
+/// How a leaf of `count` triangles is tested: eight at a time (two groups) while more than
+/// four are left, then four; as (first group, groups, triangles) per batch.
+#[inline(always)]
+fn batches(count: u32) -> impl Iterator<Item = (usize, usize, u32)> {
+    let count = count as usize;
+    (0..count.div_ceil(8)).map(move |b| {
+        let left = count - 8 * b;
+        (2 * b, if left > 4 { 2 } else { 1 }, left.min(8) as u32)
+    })
 }
 
 /// Lane `i` of consecutive `groups`: its vertices.
@@ -100,8 +100,8 @@ fn vertices(groups: &[TriGroup], i: usize) -> [Vec3; 3] {
     groups[i / 4].vertices(i % 4)
 }
 
-/// The closest hit among the first `n` lanes of `groups` (`W::WIDTH / 4` of them) before
-/// `*t_max`, as (lane, t, barycentrics); shortens `*t_max` to it.
+/// The closest hit among the first `n` lanes of `groups` (one group for `Vec4`, two for
+/// [`Lanes8`]) before `*t_max`, as (lane, t, barycentrics); shortens `*t_max` to it.
 #[inline(always)]
 fn closest<W: Lanes>(
     groups: &[TriGroup],
@@ -119,12 +119,15 @@ fn closest<W: Lanes>(
         }
         return best;
     };
-    let mut mask = h.mask;
+    // Lanes that missed the starting t_max miss any smaller one too, so only those that
+    // passed it are taken in order, each compared with the current t_max, until an
+    // accepted t rounds above the starting t_max (or is NaN); from there every later
+    // candidate is
+    let start = *t_max;
+    let mut mask = h.hits;
     while mask != 0 {
         let i = mask.trailing_zeros() as usize;
         mask &= mask - 1;
-        // The lane passed against the starting t_max; redo that comparison against the
-        // current one
         let (det, t_scaled) = (h.det.lane(i), h.t_scaled.lane(i));
         let t_max_det = *t_max * det;
         if (det < 0.0 && t_scaled < t_max_det) || (det > 0.0 && t_scaled > t_max_det) {
@@ -133,6 +136,9 @@ fn closest<W: Lanes>(
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
         *t_max = t;
+        if t > start || t.is_nan() {
+            mask = h.candidates & !((2 << i) - 1);
+        }
         let b = Vec3::new(
             h.e0.lane(i) * inv_det,
             h.e1.lane(i) * inv_det,
@@ -147,7 +153,7 @@ fn closest<W: Lanes>(
 #[inline(always)]
 fn any<W: Lanes>(groups: &[TriGroup], n: u32, r: &WatertightRay, t_max: f32) -> bool {
     match test_lanes::<W>(groups, r, t_max, W::first(n)) {
-        Some(h) => h.mask != 0,
+        Some(h) => h.hits != 0,
         None => (0..n as usize)
             .any(|lane| intersect_watertight_with(vertices(groups, lane), r, t_max).is_some()),
     }
@@ -155,8 +161,13 @@ fn any<W: Lanes>(groups: &[TriGroup], n: u32, r: &WatertightRay, t_max: f32) -> 
 
 /// What [`test_lanes`] keeps of each lane to finish the test in order.
 struct LaneHits<W> {
-    /// Bit `i` set when lane `i` passes the test against the starting `t_max`.
-    mask: u32,
+    /// Bit `i` set when lane `i` passes every part of the test but the comparison with
+    /// `t_max`, which [`closest`] makes against the current `t_max`: accepting a hit can
+    /// raise it, as `t` may round to an ulp above the `t_max` it passed, and a lane that
+    /// missed the starting `t_max` may then pass.
+    candidates: u32,
+    /// Bit `i` set when lane `i` passes the whole test against the starting `t_max`.
+    hits: u32,
     e0: W,
     e1: W,
     e2: W,
@@ -169,7 +180,8 @@ impl<W: Lanes> LaneHits<W> {
     fn none() -> LaneHits<W> {
         let zero = W::splat(0.0);
         LaneHits {
-            mask: 0,
+            candidates: 0,
+            hits: 0,
             e0: zero,
             e1: zero,
             e2: zero,
@@ -215,12 +227,12 @@ fn test_lanes<W: Lanes>(
     let e1 = p2x * p0y - p2y * p0x;
     let e2 = p0x * p1y - p0y * p1x;
     let zero = W::splat(0.0);
-    if W::any((e0.eq(zero) | e1.eq(zero) | e2.eq(zero)) & valid) {
+    if W::any((e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)) & valid) {
         return None;
     }
     // Perform triangle edge and determinant tests
-    let mixed_signs =
-        (e0.lt(zero) | e1.lt(zero) | e2.lt(zero)) & (e0.gt(zero) | e1.gt(zero) | e2.gt(zero));
+    let mixed_signs = (e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero))
+        & (e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero));
     let det = e0 + e1 + e2;
     if !W::any(valid & !mixed_signs) {
         // Every lane's ray passes outside its triangle: the rest could only reject them
@@ -232,11 +244,14 @@ fn test_lanes<W: Lanes>(
     p2z = p2z * sz;
     let t_scaled = e0 * p0z + e1 * p1z + e2 * p2z;
     let t_max_det = W::splat(t_max) * det;
-    let out_neg = det.lt(zero) & (t_scaled.ge(zero) | t_scaled.lt(t_max_det));
-    let out_pos = det.gt(zero) & (t_scaled.le(zero) | t_scaled.gt(t_max_det));
-    let in_range = valid & !(mixed_signs | det.eq(zero) | out_neg | out_pos);
-    if !W::any(in_range) {
-        // No lane hits within the ray's range: the error bound could only reject more
+    let wrong_side =
+        (det.cmplt(zero) & t_scaled.cmpge(zero)) | (det.cmpgt(zero) & t_scaled.cmple(zero));
+    let beyond = (det.cmplt(zero) & t_scaled.cmplt(t_max_det))
+        | (det.cmpgt(zero) & t_scaled.cmpgt(t_max_det));
+    let in_front = valid & !(mixed_signs | det.cmpeq(zero) | wrong_side);
+    if !W::any(in_front & !beyond) {
+        // No lane hits within the ray's range: the error bound could only reject more, and
+        // with nothing accepted t_max stays, so no lane can pass later either
         return Some(LaneHits::none());
     }
     let inv_det = W::splat(1.0) / det;
@@ -254,9 +269,10 @@ fn test_lanes<W: Lanes>(
     let delta_t = W::splat(3.0)
         * (W::splat(gamma(3)) * max_e * max_zt + delta_e * max_zt + delta_z * max_e)
         * inv_det.abs();
-    let reject = mixed_signs | det.eq(zero) | out_neg | out_pos | t.le(delta_t);
+    let candidates = in_front & !t.cmple(delta_t);
     Some(LaneHits {
-        mask: W::bitmask(valid & !reject),
+        candidates: W::bitmask(candidates),
+        hits: W::bitmask(candidates & !beyond),
         e0,
         e1,
         e2,
@@ -267,6 +283,10 @@ fn test_lanes<W: Lanes>(
 
 /// The lane operations [`test_lanes`] runs: IEEE f32 arithmetic lane by lane, `max` as SSE's
 /// (`a > b ? a : b`, so the second operand when either is NaN), and ordered comparisons.
+///
+/// The scalar test's `f32::max` returns the other operand when one is NaN, yet the answers
+/// agree: a NaN among the values a max reads (vertex coordinates or edge functions) makes
+/// `det` or `t_scaled`, so `t`, NaN, and `t <= delta_t` is false whatever `delta_t` is.
 trait Lanes:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
 {
@@ -280,11 +300,11 @@ trait Lanes:
     fn lane(self, i: usize) -> f32;
     fn abs(self) -> Self;
     fn max(self, other: Self) -> Self;
-    fn eq(self, other: Self) -> Self::Mask;
-    fn lt(self, other: Self) -> Self::Mask;
-    fn le(self, other: Self) -> Self::Mask;
-    fn gt(self, other: Self) -> Self::Mask;
-    fn ge(self, other: Self) -> Self::Mask;
+    fn cmpeq(self, other: Self) -> Self::Mask;
+    fn cmplt(self, other: Self) -> Self::Mask;
+    fn cmple(self, other: Self) -> Self::Mask;
+    fn cmpgt(self, other: Self) -> Self::Mask;
+    fn cmpge(self, other: Self) -> Self::Mask;
     /// Lanes `0..n`.
     fn first(n: u32) -> Self::Mask;
     fn any(mask: Self::Mask) -> bool;
@@ -315,24 +335,24 @@ impl Lanes for Vec4 {
         Vec4::max(self, other)
     }
     #[inline(always)]
-    fn eq(self, other: Vec4) -> BVec4A {
-        self.cmpeq(other)
+    fn cmpeq(self, other: Vec4) -> BVec4A {
+        Vec4::cmpeq(self, other)
     }
     #[inline(always)]
-    fn lt(self, other: Vec4) -> BVec4A {
-        self.cmplt(other)
+    fn cmplt(self, other: Vec4) -> BVec4A {
+        Vec4::cmplt(self, other)
     }
     #[inline(always)]
-    fn le(self, other: Vec4) -> BVec4A {
-        self.cmple(other)
+    fn cmple(self, other: Vec4) -> BVec4A {
+        Vec4::cmple(self, other)
     }
     #[inline(always)]
-    fn gt(self, other: Vec4) -> BVec4A {
-        self.cmpgt(other)
+    fn cmpgt(self, other: Vec4) -> BVec4A {
+        Vec4::cmpgt(self, other)
     }
     #[inline(always)]
-    fn ge(self, other: Vec4) -> BVec4A {
-        self.cmpge(other)
+    fn cmpge(self, other: Vec4) -> BVec4A {
+        Vec4::cmpge(self, other)
     }
     #[inline(always)]
     fn first(n: u32) -> BVec4A {
@@ -436,23 +456,23 @@ impl Lanes for Halves {
         self.zip(other, Vec4::max)
     }
     #[inline(always)]
-    fn eq(self, other: Halves) -> HalvesMask {
+    fn cmpeq(self, other: Halves) -> HalvesMask {
         self.compare(other, Vec4::cmpeq)
     }
     #[inline(always)]
-    fn lt(self, other: Halves) -> HalvesMask {
+    fn cmplt(self, other: Halves) -> HalvesMask {
         self.compare(other, Vec4::cmplt)
     }
     #[inline(always)]
-    fn le(self, other: Halves) -> HalvesMask {
+    fn cmple(self, other: Halves) -> HalvesMask {
         self.compare(other, Vec4::cmple)
     }
     #[inline(always)]
-    fn gt(self, other: Halves) -> HalvesMask {
+    fn cmpgt(self, other: Halves) -> HalvesMask {
         self.compare(other, Vec4::cmpgt)
     }
     #[inline(always)]
-    fn ge(self, other: Halves) -> HalvesMask {
+    fn cmpge(self, other: Halves) -> HalvesMask {
         self.compare(other, Vec4::cmpge)
     }
     #[inline(always)]
@@ -465,7 +485,7 @@ impl Lanes for Halves {
     }
     #[inline(always)]
     fn bitmask(mask: HalvesMask) -> u32 {
-        mask.0[0].bitmask() | mask.0[1].bitmask() << 4
+        mask.0[0].bitmask() | (mask.0[1].bitmask() << 4)
     }
 }
 
@@ -553,6 +573,7 @@ mod avx {
         }
         #[inline(always)]
         fn abs(self) -> Avx8 {
+            // Clears the sign bits, as glam's SSE `abs` does
             Avx8(unsafe { _mm256_and_ps(self.0, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX))) })
         }
         #[inline(always)]
@@ -560,23 +581,23 @@ mod avx {
             Avx8(unsafe { _mm256_max_ps(self.0, other.0) })
         }
         #[inline(always)]
-        fn eq(self, other: Avx8) -> Avx8Mask {
+        fn cmpeq(self, other: Avx8) -> Avx8Mask {
             self.compare::<_CMP_EQ_OQ>(other)
         }
         #[inline(always)]
-        fn lt(self, other: Avx8) -> Avx8Mask {
+        fn cmplt(self, other: Avx8) -> Avx8Mask {
             self.compare::<_CMP_LT_OQ>(other)
         }
         #[inline(always)]
-        fn le(self, other: Avx8) -> Avx8Mask {
+        fn cmple(self, other: Avx8) -> Avx8Mask {
             self.compare::<_CMP_LE_OQ>(other)
         }
         #[inline(always)]
-        fn gt(self, other: Avx8) -> Avx8Mask {
+        fn cmpgt(self, other: Avx8) -> Avx8Mask {
             self.compare::<_CMP_GT_OQ>(other)
         }
         #[inline(always)]
-        fn ge(self, other: Avx8) -> Avx8Mask {
+        fn cmpge(self, other: Avx8) -> Avx8Mask {
             self.compare::<_CMP_GE_OQ>(other)
         }
         #[inline(always)]
@@ -601,9 +622,20 @@ mod tests {
     use crate::geometry::Ray;
     use crate::rng::Rng;
 
+    type Found = Option<(usize, u32, [u32; 3])>;
+
+    /// A value's bits, every NaN as one (their sign and payload carry no meaning).
+    fn exact(v: f32) -> u32 {
+        if v.is_nan() {
+            f32::NAN.to_bits()
+        } else {
+            v.to_bits()
+        }
+    }
+
     /// `(lane, t, barycentrics)` as bits, to compare results exactly.
-    fn bits(hit: Option<(usize, f32, Vec3)>) -> Option<(usize, u32, [u32; 3])> {
-        hit.map(|(i, t, b)| (i, t.to_bits(), b.to_array().map(f32::to_bits)))
+    fn bits(hit: Option<(usize, f32, Vec3)>) -> Found {
+        hit.map(|(i, t, b)| (i, exact(t), b.to_array().map(exact)))
     }
 
     /// The scalar test over the first `n` triangles in order, shortening `t_max`.
@@ -624,117 +656,167 @@ mod tests {
         best
     }
 
+    fn groups_of(tris: &[[Vec3; 3]]) -> Vec<TriGroup> {
+        tris.chunks(4)
+            .enumerate()
+            .map(|(g, c)| TriGroup::new(c, &[0, 1, 2, 3].map(|i| 4 * g as u32 + i)))
+            .collect()
+    }
+
+    /// Every way of testing the first `n` (at most 8) and the first `count` triangles gives
+    /// the scalar answer; returns it for the first `n`.
+    fn check(
+        tris: &[[Vec3; 3]; 16],
+        n: usize,
+        count: usize,
+        r: &WatertightRay,
+        t_max: f32,
+    ) -> Found {
+        let groups = groups_of(tris);
+        let want = scalar(tris, n, r, t_max);
+        let m = n as u32;
+        let (mut t8, mut t_halves) = (t_max, t_max);
+        assert_eq!(
+            bits(closest::<Lanes8>(&groups[..2], m, r, &mut t8)),
+            bits(want)
+        );
+        assert_eq!(
+            bits(closest::<Halves>(&groups[..2], m, r, &mut t_halves)),
+            bits(want)
+        );
+        assert_eq!(exact(t8), exact(t_halves));
+        assert_eq!(any::<Lanes8>(&groups[..2], m, r, t_max), want.is_some());
+        assert_eq!(any::<Halves>(&groups[..2], m, r, t_max), want.is_some());
+        if n <= 4 {
+            let mut t4 = t_max;
+            assert_eq!(
+                bits(closest::<Vec4>(&groups[..1], m, r, &mut t4)),
+                bits(want)
+            );
+            assert_eq!(any::<Vec4>(&groups[..1], m, r, t_max), want.is_some());
+        }
+        // Whole leaves: batches of eight, then four
+        let leaf = scalar(tris, count, r, t_max).map(|(i, t, b)| (i / 4, i % 4, t, b));
+        let as_bits = |h: Option<(usize, usize, f32, Vec3)>| {
+            h.map(|(g, i, t, b)| (g, i, exact(t), b.to_array().map(exact)))
+        };
+        let used = &groups[..count.div_ceil(4)];
+        let mut t = t_max;
+        assert_eq!(
+            as_bits(leaf_closest(used, count as u32, r, &mut t)),
+            as_bits(leaf)
+        );
+        assert_eq!(leaf_any(used, count as u32, r, t_max), leaf.is_some());
+        bits(want)
+    }
+
     /// Every lane width gives the scalar watertight test's closest hit and any-hit answer,
     /// bit for bit: eight lanes in AVX (where the build has it) and in halves, four lanes,
-    /// and whole leaves of up to 16 triangles. The triangles share vertices and edges on a
-    /// grid of whole coordinates and some are degenerate, and rays along the axes through
-    /// those coordinates hit edges exactly, where the scalar test recomputes in f64.
+    /// and whole leaves of up to 16 triangles. Among the triangles: vertices and rays on a
+    /// grid of whole coordinates (edges hit exactly, where the scalar test recomputes in
+    /// f64), degenerate ones, near copies a few ulps apart (equal and almost equal t), rays
+    /// starting on a triangle, `t_max` at a hit's own `t`, and infinite and NaN coordinates.
     #[test]
     fn lane_widths_agree_with_the_scalar_test() {
         let mut rng = Rng::with_sequence(11);
         let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.uniform_f32();
-        let (mut hits, mut fallbacks) = (0, 0);
-        for k in 0..6000 {
+        let (mut hits, mut fallbacks, mut at_bound) = (0, 0, 0);
+        for _ in 0..8000 {
             let mut tris = [[Vec3::ZERO; 3]; 16];
+            let whole = f(0.0, 1.0) < 0.3;
             for (i, tri) in tris.iter_mut().enumerate() {
                 for p in tri.iter_mut() {
                     *p = Vec3::new(f(-2.0, 2.0), f(-2.0, 2.0), f(-2.0, 2.0));
-                    if (k + i) % 3 == 0 {
+                    if whole && i % 2 == 0 {
                         *p = p.round();
                     }
                 }
-                if (k + i) % 11 == 0 {
+                if f(0.0, 1.0) < 0.1 {
                     tri[2] = tri[0].lerp(tri[1], 0.5);
                 }
             }
-            let groups: Vec<TriGroup> = tris
-                .chunks(4)
-                .enumerate()
-                .map(|(g, c)| {
-                    TriGroup::new(
-                        c,
-                        &[
-                            4 * g as u32,
-                            4 * g as u32 + 1,
-                            4 * g as u32 + 2,
-                            4 * g as u32 + 3,
-                        ],
-                    )
-                })
-                .collect();
+            // Near copies of triangle 0, their vertices rotated and nudged by a few ulps
+            for i in 1..16 {
+                if f(0.0, 1.0) < 0.25 {
+                    let rot = (f(0.0, 3.0) as usize).min(2);
+                    tris[i] = [0, 1, 2].map(|j| {
+                        let v = tris[0][(j + rot) % 3];
+                        let ulps = (f(-4.0, 4.0) as i32) as u32;
+                        Vec3::new(v.x, v.y, f32::from_bits(v.z.to_bits().wrapping_add(ulps)))
+                    });
+                }
+            }
+            if f(0.0, 1.0) < 0.02 {
+                let bad =
+                    [f32::INFINITY, f32::NEG_INFINITY, f32::NAN][(f(0.0, 3.0) as usize).min(2)];
+                tris[(f(0.0, 16.0) as usize).min(15)][0].y = bad;
+            }
+            let aim = tris[(f(0.0, 16.0) as usize).min(15)];
             let mut o = Vec3::new(f(-3.0, 3.0), f(-3.0, 3.0), f(-3.0, 3.0));
             // Towards a point near one of the triangles
-            let aim = tris[k % 7];
             let mut d = (aim[0] + aim[1] + aim[2]) / 3.0 - o
                 + Vec3::new(f(-0.3, 0.3), f(-0.3, 0.3), f(-0.3, 0.3));
-            if k % 3 == 0 {
+            let kind = f(0.0, 1.0);
+            if kind < 0.3 {
                 o = o.round();
                 d = Vec3::ZERO;
-                d[k % 9 / 3] = if k % 2 == 0 { 1.0 } else { -1.0 };
-            } else if k % 3 == 1 && k % 2 == 0 {
+                d[(f(0.0, 3.0) as usize).min(2)] = if f(0.0, 1.0) < 0.5 { 1.0 } else { -1.0 };
+            } else if kind < 0.45 {
                 // From a point on the triangle, where only the bound on t's error rejects
                 let (u, v) = (f(0.0, 0.5), f(0.0, 0.5));
                 o = aim[0] + u * (aim[1] - aim[0]) + v * (aim[2] - aim[0]);
             }
-            let ray = Ray::new(o, d);
-            let r = WatertightRay::new(&ray);
-            let t_max = if k % 4 == 0 {
+            let r = WatertightRay::new(&Ray::new(o, d));
+            let mut t_max = if f(0.0, 1.0) < 0.3 {
                 f32::INFINITY
             } else {
                 f(0.0, 6.0)
             };
-            let n = 1 + k % 8;
-            let want = scalar(&tris, n, &r, t_max);
-            hits += usize::from(want.is_some());
-            if test_lanes::<Vec4>(&groups[..1], &r, t_max, Vec4::first(n as u32)).is_none() {
+            let n = (f(1.0, 9.0) as usize).clamp(1, 8);
+            let count = (f(1.0, 17.0) as usize).clamp(1, 16);
+            if f(0.0, 1.0) < 0.3 {
+                // t_max at the t of the first hit, as after that triangle's test
+                if let Some((_, t, _)) = scalar(&tris, 16, &r, t_max) {
+                    t_max = t;
+                    at_bound += 1;
+                }
+            }
+            if test_lanes::<Lanes8>(&groups_of(&tris)[..2], &r, t_max, Lanes8::first(8)).is_none() {
                 fallbacks += 1;
             }
-            let mut t = t_max;
-            assert_eq!(
-                bits(closest::<Lanes8>(&groups[..2], n as u32, &r, &mut t)),
-                bits(want),
-                "ray {o} {d}, {n} lanes"
-            );
-            let mut t_halves = t_max;
-            assert_eq!(
-                bits(closest::<Halves>(&groups[..2], n as u32, &r, &mut t_halves)),
-                bits(want)
-            );
-            assert_eq!(t.to_bits(), t_halves.to_bits());
-            assert_eq!(
-                any::<Lanes8>(&groups[..2], n as u32, &r, t_max),
-                want.is_some()
-            );
-            assert_eq!(
-                any::<Halves>(&groups[..2], n as u32, &r, t_max),
-                want.is_some()
-            );
-            if n <= 4 {
-                let mut t = t_max;
-                assert_eq!(
-                    bits(closest::<Vec4>(&groups[..1], n as u32, &r, &mut t)),
-                    bits(want)
-                );
-                assert_eq!(
-                    any::<Vec4>(&groups[..1], n as u32, &r, t_max),
-                    want.is_some()
-                );
-            }
-            // Whole leaves: batches of eight, then four
-            let count = 1 + k % 16;
-            let want = scalar(&tris, count, &r, t_max).map(|(i, t, b)| (i / 4, i % 4, t, b));
-            let mut t = t_max;
-            let got = leaf_closest(&groups[..count.div_ceil(4)], count as u32, &r, &mut t);
-            let as_bits = |h: Option<(usize, usize, f32, Vec3)>| {
-                h.map(|(g, i, t, b)| (g, i, t.to_bits(), b.to_array().map(f32::to_bits)))
-            };
-            assert_eq!(as_bits(got), as_bits(want));
-            assert_eq!(
-                leaf_any(&groups[..count.div_ceil(4)], count as u32, &r, t_max),
-                want.is_some()
-            );
+            hits += usize::from(check(&tris, n, count, &r, t_max).is_some());
         }
         assert!(hits > 1500, "only {hits} hits");
-        assert!(fallbacks > 100, "only {fallbacks} edge fallbacks");
+        assert!(fallbacks > 200, "only {fallbacks} edge fallbacks");
+        assert!(at_bound > 500, "only {at_bound} rays with t_max at a hit");
+    }
+
+    /// A hit's `t` can round to an ulp above the `t_max` it passed, and the scalar test then
+    /// takes a later triangle against that larger `t_max`. Eight lanes must too, though the
+    /// later triangle misses the starting `t_max` (the case is from a review of the batches).
+    #[test]
+    fn a_hit_that_raises_t_max_lets_a_later_lane_pass() {
+        let v = |b: [u32; 3]| Vec3::from_array(b.map(f32::from_bits));
+        let a = [
+            v([0x3f9e_b363, 0x3e3c_669a, 0x40b7_8949]),
+            v([0xbeaf_e265, 0x3e82_22ba, 0x40b7_894e]),
+            v([0xbe41_8e44, 0xbeab_d267, 0x40b7_894b]),
+        ];
+        let c = [
+            v([0x3f21_b3b7, 0x3ef3_3825, 0x40b7_894d]),
+            v([0xbe49_33e0, 0x3fbc_af73, 0x40b7_8949]),
+            v([0xbf56_88c3, 0xbf55_b7e2, 0x40b7_894f]),
+        ];
+        let far = [Vec3::new(10.0, 10.0, 10.0); 3];
+        let mut tris = [far; 16];
+        tris[0] = a;
+        tris[4] = c;
+        let r = WatertightRay::new(&Ray::new(Vec3::ZERO, Vec3::Z));
+        let t_max = f32::from_bits(0x40b7_894c);
+        let (t_a, _) = intersect_watertight_with(a, &r, t_max).expect("a is hit");
+        assert!(t_a > t_max);
+        assert!(intersect_watertight_with(c, &r, t_max).is_none());
+        assert!(intersect_watertight_with(c, &r, t_a).is_some());
+        assert_eq!(check(&tris, 8, 8, &r, t_max).map(|h| h.0), Some(4));
     }
 }
