@@ -586,6 +586,11 @@ impl Bvh {
             } else {
                 let node = &self.nodes[current.offset as usize];
                 let (hits, t_enter) = node.hit(&boxes, ray.t_max);
+                if hits != 0 && hits & (hits - 1) == 0 {
+                    // One child hit: no order to find, nothing to put on the stack
+                    current = node.child(hits.trailing_zeros() as usize);
+                    continue;
+                }
                 if hits != 0 {
                     // Advance to the first child hit in pbrt-v3's order; put the others on
                     // the stack, the next one on top
