@@ -179,10 +179,10 @@ const PARALLEL_THRESHOLD: usize = 64 * 1024;
 const MAX_LEAF_PRIMS: usize = 255;
 const N_BUCKETS: usize = 12;
 /// Leaves may hold at least this many primitives, whatever `maxnodeprims` says: leaf
-/// triangles are tested four at a time.
+/// triangles are tested four or eight at a time.
 const MIN_LEAF_LIMIT: usize = 8;
 /// SAH cost of a primitive in a leaf relative to a node traversal (pbrt-v3: 1); lower since
-/// leaf triangles are tested four at a time.
+/// leaf triangles are tested four or eight at a time.
 const LEAF_COST_PER_PRIM: f32 = 0.5;
 /// SAH weight, in triangles, of a primitive that is not tested in a group of four: a
 /// sphere's or disk's test transforms the ray and solves with error bounds.
