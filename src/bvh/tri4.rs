@@ -1,8 +1,8 @@
 //! Leaf triangles in groups of four: the watertight test of `shapes::triangle` run on four
 //! or, for two consecutive groups, eight triangles in SIMD lanes with the same f32
 //! operations per lane, so every lane's answer is bit-for-bit the scalar test's. Lanes are
-//! then accepted in order against the shrinking `t_max`, exactly as a scalar loop over the
-//! leaf would.
+//! then accepted in order, each against the `t_max` the lanes before it left, exactly as a
+//! scalar loop over the leaf would.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
@@ -122,7 +122,7 @@ fn closest<W: Lanes>(
     // Lanes that missed the starting t_max miss any smaller one too, so only those that
     // passed it are taken in order, each compared with the current t_max, until an
     // accepted t rounds above the starting t_max (or is NaN); from there every later
-    // candidate is
+    // candidate is compared
     let start = *t_max;
     let mut mask = h.hits;
     while mask != 0 {
