@@ -203,9 +203,8 @@ struct Pixel {
 }
 
 /// A tile pixel: pbrt-v3's `FilmTilePixel` with an RGB spectrum, its weighted RGB sums and
-/// filter weight sum in one vector, loaded and stored whole. (Consecutive samples of a pixel
-/// update the same pixels: a whole-vector load then takes the value the last store left
-/// straight from that store.)
+/// filter weight sum in one vector (lanes r, g, b, weight), so a sample updates them in one
+/// multiply-add.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct TilePixel {
     sums: Vec4,
