@@ -5,7 +5,7 @@
 //! points carry a conservative absolute error bound (`gamma(3)` per the book, section 3.9) so
 //! rays spawned from surfaces can be offset past their own surface.
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec3, Vec3A, Vec4};
 
 /// pbrt-v3's machine epsilon for `f32`: half an ulp of 1.
 pub const MACHINE_EPSILON: f32 = f32::EPSILON * 0.5;
@@ -450,12 +450,25 @@ impl Transform {
     #[must_use]
     #[inline]
     pub fn point_with_error(&self, p: Vec3) -> (Vec3, Vec3) {
+        let (p, error) = self.point_with_error_lanes(p);
+        (p.into(), error.into())
+    }
+
+    /// [`Transform::point_with_error`] in SIMD lanes: the products [`Transform::point`] sums
+    /// are the ones the error bound sums the magnitudes of, so they are made once; lane by
+    /// lane the operations are the same.
+    #[inline]
+    fn point_with_error_lanes(&self, p: Vec3) -> (Vec3A, Vec3A) {
         let m = &self.m;
-        let abs_sum = (m.x_axis.truncate() * p.x).abs()
-            + (m.y_axis.truncate() * p.y).abs()
-            + (m.z_axis.truncate() * p.z).abs()
-            + m.w_axis.truncate().abs();
-        (self.point(p), gamma(3) * abs_sum)
+        let (x, y, z) = (m.x_axis * p.x, m.y_axis * p.y, m.z_axis * p.z);
+        let r = x + y + z + m.w_axis;
+        let abs_sum = x.abs() + y.abs() + z.abs() + m.w_axis.abs();
+        let point = if r.w == 1.0 {
+            Vec3A::from_vec4(r)
+        } else {
+            Vec3A::from_vec4(r) * r.w.recip()
+        };
+        (point, gamma(3) * Vec3A::from_vec4(abs_sum))
     }
 
     /// Applies the transform to a point that already carries an error bound `p_error`.
@@ -487,11 +500,21 @@ impl Transform {
     #[must_use]
     #[inline]
     pub fn vector_with_error(&self, v: Vec3) -> (Vec3, Vec3) {
+        let (v, error) = self.vector_with_error_lanes(v);
+        (v.into(), error.into())
+    }
+
+    /// [`Transform::vector_with_error`] in SIMD lanes, as in
+    /// [`Transform::point_with_error_lanes`].
+    #[inline]
+    fn vector_with_error_lanes(&self, v: Vec3) -> (Vec3A, Vec3A) {
         let m = &self.m;
-        let abs_sum = (m.x_axis.truncate() * v.x).abs()
-            + (m.y_axis.truncate() * v.y).abs()
-            + (m.z_axis.truncate() * v.z).abs();
-        (self.vector(v), gamma(3) * abs_sum)
+        let (x, y, z) = (m.x_axis * v.x, m.y_axis * v.y, m.z_axis * v.z);
+        let abs_sum = x.abs() + y.abs() + z.abs();
+        (
+            Vec3A::from_vec4(x + y + z),
+            gamma(3) * Vec3A::from_vec4(abs_sum),
+        )
     }
 
     /// Transforms a surface normal (by the inverse transpose); the result is not normalized.
@@ -526,8 +549,8 @@ impl Transform {
     /// advanced by its error but `t_max` is kept (pbrt-v3's three-argument overload).
     #[must_use]
     pub fn ray_with_error(&self, r: &Ray) -> (Ray, Vec3, Vec3) {
-        let (mut o, o_error) = self.point_with_error(r.o);
-        let (d, d_error) = self.vector_with_error(r.d);
+        let (mut o, o_error) = self.point_with_error_lanes(r.o);
+        let (d, d_error) = self.vector_with_error_lanes(r.d);
         let length_squared = d.length_squared();
         if length_squared > 0.0 {
             let dt = d.abs().dot(o_error) / length_squared;
@@ -535,13 +558,13 @@ impl Transform {
         }
         (
             Ray {
-                o,
-                d,
+                o: o.into(),
+                d: d.into(),
                 t_max: r.t_max,
                 time: r.time,
             },
-            o_error,
-            d_error,
+            o_error.into(),
+            d_error.into(),
         )
     }
 
