@@ -65,6 +65,15 @@ impl Prim<'_> {
         }
     }
 
+    /// Whether [`Prim::intersect_hit`] would find a hit.
+    #[inline(always)]
+    fn intersect_p(&self, ray: &Ray) -> bool {
+        match self {
+            Prim::One(p) => p.shape.intersect_p(ray),
+            Prim::MeshTriangle(t) => t.intersect_hit(ray).is_some(),
+        }
+    }
+
     /// The interaction of a hit; with `lean`, leaving out what no material reads
     /// ([`Shape::interaction_lean`]).
     fn interaction(&self, ray: &Ray, hit: &Hit, lean: bool) -> SurfaceInteraction {
@@ -530,7 +539,7 @@ impl Bvh {
             } else {
                 self.refs[first as usize..][..count as usize]
                     .iter()
-                    .any(|&id| self.prim(id).intersect_hit(ray).is_some())
+                    .any(|&id| self.prim(id).intersect_p(ray))
             };
             any
         });

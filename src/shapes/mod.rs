@@ -87,7 +87,7 @@ pub struct Hit {
     /// Shape-specific: barycentrics (b0, b1, b2) for triangles, the object-space hit point for
     /// spheres and disks.
     pub data: Vec3,
-    /// Shape-specific extra value (the sphere's and disk's phi).
+    /// Shape-specific extra value (the disk's phi).
     pub extra: f32,
 }
 
@@ -145,7 +145,10 @@ impl Shape {
     /// Whether the ray hits the shape with `t` in `(0, ray.t_max)`.
     #[must_use]
     pub fn intersect_p(&self, ray: &Ray) -> bool {
-        self.intersect_hit(ray).is_some()
+        match self {
+            Shape::Sphere(s) => s.intersect_p(ray),
+            _ => self.intersect_hit(ray).is_some(),
+        }
     }
 
     /// Surface area in world space (object space for quadrics, as pbrt-v3).

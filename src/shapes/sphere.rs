@@ -55,31 +55,36 @@ impl Sphere {
         self.phi_max * self.radius * (self.z_max - self.z_min)
     }
 
-    /// The hit point moved back onto the sphere, and its phi in `[0, 2 pi)`.
+    /// The hit point moved back onto the sphere (off the z axis, where phi is undefined).
     #[inline]
-    fn refine(&self, ray: &Ray, t: f32) -> (Vec3, f32) {
+    fn refine(&self, ray: &Ray, t: f32) -> Vec3 {
         let mut p = ray.at(t);
         // Refine sphere intersection point
         p *= self.radius / p.length();
         if p.x == 0.0 && p.y == 0.0 {
             p.x = 1e-5 * self.radius;
         }
-        let mut phi = p.y.atan2(p.x);
-        if phi < 0.0 {
-            phi += 2.0 * PI;
-        }
-        (p, phi)
+        p
+    }
+
+    /// Whether no hit can be clipped away: the sphere spans its whole z range and all of phi
+    /// (`phi_of` never exceeds `2 pi` as an `f32`).
+    #[inline]
+    fn is_whole(&self) -> bool {
+        self.z_min <= -self.radius && self.z_max >= self.radius && self.phi_max >= 2.0 * PI
     }
 
     #[inline]
-    fn clipped(&self, p: Vec3, phi: f32) -> bool {
+    fn clipped(&self, p: Vec3) -> bool {
         (self.z_min > -self.radius && p.z < self.z_min)
             || (self.z_max < self.radius && p.z > self.z_max)
-            || phi > self.phi_max
+            || phi_of(p) > self.phi_max
     }
 
-    /// On a hit, `data` is the refined object-space point and `extra` its phi.
-    pub fn intersect_hit(&self, r: &Ray) -> Option<Hit> {
+    /// The object-space ray and the roots of its quadratic, when the far root might be
+    /// positive and the near one below `t_max`.
+    #[inline]
+    fn roots(&self, r: &Ray) -> Option<(Ray, EFloat, EFloat)> {
         // Transform the ray to object space
         let (ray, o_err, d_err) = self.world_to_object.ray_with_error(r);
         if misses_sphere(ray.o, ray.d, self.radius) {
@@ -105,6 +110,12 @@ impl Sphere {
         if t0.upper_bound() > ray.t_max || t1.lower_bound() <= 0.0 {
             return None;
         }
+        Some((ray, t0, t1))
+    }
+
+    /// On a hit, `data` is the refined object-space point.
+    pub fn intersect_hit(&self, r: &Ray) -> Option<Hit> {
+        let (ray, t0, t1) = self.roots(r)?;
         let mut t_hit = t0;
         if t_hit.lower_bound() <= 0.0 {
             t_hit = t1;
@@ -112,31 +123,41 @@ impl Sphere {
                 return None;
             }
         }
-
-        // Compute sphere hit position and phi
-        let (mut p, mut phi) = self.refine(&ray, t_hit.v);
+        let mut p = self.refine(&ray, t_hit.v);
 
         // Test sphere intersection against clipping parameters, then try the far root
-        if self.clipped(p, phi) {
+        if !self.is_whole() && self.clipped(p) {
             if t_hit == t1 || t1.upper_bound() > ray.t_max {
                 return None;
             }
             t_hit = t1;
-            (p, phi) = self.refine(&ray, t_hit.v);
-            if self.clipped(p, phi) {
+            p = self.refine(&ray, t_hit.v);
+            if self.clipped(p) {
                 return None;
             }
         }
         Some(Hit {
             t: t_hit.v,
             data: p,
-            extra: phi,
+            extra: 0.0,
         })
+    }
+
+    /// Whether [`Sphere::intersect_hit`] finds a hit; a whole sphere's hit point is not
+    /// needed for that.
+    pub fn intersect_p(&self, r: &Ray) -> bool {
+        if !self.is_whole() {
+            return self.intersect_hit(r).is_some();
+        }
+        let Some((ray, t0, t1)) = self.roots(r) else {
+            return false;
+        };
+        t0.lower_bound() > 0.0 || t1.upper_bound() <= ray.t_max
     }
 
     pub fn interaction(&self, r: &Ray, hit: &Hit) -> SurfaceInteraction {
         let p = hit.data;
-        let phi = hit.extra;
+        let phi = phi_of(p);
         let (radius, phi_max) = (self.radius, self.phi_max);
         let dtheta = self.theta_max - self.theta_min;
 
@@ -285,6 +306,17 @@ impl Sphere {
         let sin_theta_max2 = self.radius * self.radius / reference.p.distance_squared(p_center);
         let cos_theta_max = (1.0 - sin_theta_max2).max(0.0).sqrt();
         uniform_cone_pdf(cos_theta_max)
+    }
+}
+
+/// The angle of `p` about the z axis, in `[0, 2 pi]`.
+#[inline]
+fn phi_of(p: Vec3) -> f32 {
+    let phi = p.y.atan2(p.x);
+    if phi < 0.0 {
+        phi + 2.0 * PI
+    } else {
+        phi
     }
 }
 
