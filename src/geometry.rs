@@ -34,6 +34,37 @@ pub fn next_float_up(v: f32) -> f32 {
     f32::from_bits(bits)
 }
 
+/// [`next_float_up`] of each lane, without branches on x86-64.
+#[must_use]
+#[inline]
+pub fn next_float_up_lanes(v: Vec4) -> Vec4 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_add_epi32, _mm_add_ps, _mm_and_ps, _mm_andnot_ps, _mm_castps_si128,
+            _mm_castsi128_ps, _mm_cmpeq_ps, _mm_cmpunord_ps, _mm_or_ps, _mm_or_si128,
+            _mm_set1_epi32, _mm_set1_ps, _mm_setzero_ps, _mm_srai_epi32,
+        };
+        // SAFETY: SSE2 is part of x86-64, so every CPU running this has it.
+        unsafe {
+            let x = _mm_add_ps(v.into(), _mm_setzero_ps()); // -0 + 0 = +0
+            let bits = _mm_castps_si128(x);
+            // +1 on the bits of a positive value, -1 on a negative one
+            let step = _mm_or_si128(_mm_srai_epi32::<31>(bits), _mm_set1_epi32(1));
+            let up = _mm_castsi128_ps(_mm_add_epi32(bits, step));
+            let keep = _mm_or_ps(
+                _mm_cmpeq_ps(x, _mm_set1_ps(f32::INFINITY)),
+                _mm_cmpunord_ps(x, x),
+            );
+            _mm_or_ps(_mm_and_ps(keep, x), _mm_andnot_ps(keep, up)).into()
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        Vec4::from_array(v.to_array().map(next_float_up))
+    }
+}
+
 /// The next representable `f32` below `v`.
 #[must_use]
 #[inline]
@@ -590,6 +621,24 @@ mod tests {
 
     #[test]
     fn next_float_steps_one_ulp() {
+        let edges = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            f32::MAX,
+            -f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        for (i, &x) in edges.iter().enumerate() {
+            let y = edges[(i + 3) % edges.len()];
+            let lanes = next_float_up_lanes(Vec4::new(x, y, -x, 1e-30));
+            let scalar = [x, y, -x, 1e-30].map(next_float_up);
+            assert_eq!(lanes.to_array().map(f32::to_bits), scalar.map(f32::to_bits));
+        }
         assert!(next_float_up(1.0) > 1.0);
         assert_eq!(next_float_up(1.0).to_bits(), 1.0f32.to_bits() + 1);
         assert!(next_float_down(1.0) < 1.0);

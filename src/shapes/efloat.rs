@@ -173,12 +173,12 @@ mod sse {
     //! has it.
 
     use std::arch::x86_64::{
-        __m128, _mm_add_epi32, _mm_add_ps, _mm_and_ps, _mm_andnot_ps, _mm_castps_si128,
-        _mm_castsi128_ps, _mm_cmpeq_ps, _mm_cmpunord_ps, _mm_cvtss_f32, _mm_div_ps, _mm_max_ps,
-        _mm_movehl_ps, _mm_movelh_ps, _mm_mul_ps, _mm_or_ps, _mm_or_si128, _mm_set1_epi32,
-        _mm_set1_ps, _mm_setr_ps, _mm_setzero_ps, _mm_shuffle_ps, _mm_srai_epi32, _mm_xor_ps,
+        __m128, _mm_add_ps, _mm_cvtss_f32, _mm_div_ps, _mm_max_ps, _mm_movehl_ps, _mm_movelh_ps,
+        _mm_mul_ps, _mm_set1_ps, _mm_setr_ps, _mm_shuffle_ps, _mm_xor_ps,
     };
     use std::ops::Add;
+
+    use crate::geometry::next_float_up_lanes;
 
     /// `(-low, high)` in lanes 0 and 1; lanes 2 and 3 are not read.
     #[derive(Clone, Copy, Debug)]
@@ -206,22 +206,10 @@ mod sse {
             Ends(unsafe { _mm_shuffle_ps::<0b00_01>(self.0, self.0) })
         }
 
-        /// Each lane moved to the next `f32` above it, as `geometry::next_float_up` does:
-        /// `-0` counts as `+0`, and infinity and NaN stay.
+        /// Each lane moved to the next `f32` above it.
         #[inline(always)]
         pub fn widened(self) -> Ends {
-            unsafe {
-                let x = _mm_add_ps(self.0, _mm_setzero_ps()); // -0 + 0 = +0
-                let bits = _mm_castps_si128(x);
-                // +1 on the bits of a positive value, -1 on a negative one
-                let step = _mm_or_si128(_mm_srai_epi32::<31>(bits), _mm_set1_epi32(1));
-                let up = _mm_castsi128_ps(_mm_add_epi32(bits, step));
-                let keep = _mm_or_ps(
-                    _mm_cmpeq_ps(x, _mm_set1_ps(f32::INFINITY)),
-                    _mm_cmpunord_ps(x, x),
-                );
-                Ends(_mm_or_ps(_mm_and_ps(keep, x), _mm_andnot_ps(keep, up)))
-            }
+            Ends(next_float_up_lanes(self.0.into()).into())
         }
 
         /// The ends of the product of the intervals, before widening.
