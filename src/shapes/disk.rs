@@ -113,7 +113,7 @@ impl Disk {
             r.time,
             self.reverse_orientation ^ self.transform_swaps_handedness,
         );
-        transform_interaction(&self.object_to_world, &si)
+        transform_interaction(&self.object_to_world, &si, false)
     }
 
     /// pbrt-v3's `Disk::Sample(u, &pdf)`: a concentric-mapped point on the full disk of

@@ -124,13 +124,13 @@ impl Shape {
     }
 
     /// [`Shape::interaction`] without the hit's `(u, v)`, `dndu` and `dndv` (left zero) for a
-    /// scene whose materials read none of them; everything else is bit-identical. Only
-    /// triangles have a lean version (the quadrics' parameterization is their `dpdu`).
+    /// scene whose materials read none of them; everything else is bit-identical. Triangles and
+    /// spheres have a lean version (a disk's interaction is cheap).
     #[must_use]
     pub fn interaction_lean(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         match self {
             Shape::Triangle(t) => t.interaction_lean(ray, hit),
-            Shape::Sphere(s) => s.interaction(ray, hit),
+            Shape::Sphere(s) => s.interaction_lean(ray, hit),
             Shape::Disk(d) => d.interaction(ray, hit),
         }
     }
@@ -249,11 +249,14 @@ fn area_to_solid_angle(reference: &Interaction, it: &Interaction, pdf_area: f32)
 
 /// pbrt-v3's `Transform::operator()(SurfaceInteraction)`: carries an object-space
 /// interaction to world space, with the point's error bound, normals by the inverse
-/// transpose, and the shading normal flipped to the geometric normal's side.
-fn transform_interaction(t: &Transform, si: &SurfaceInteraction) -> SurfaceInteraction {
+/// transpose, and the shading normal flipped to the geometric normal's side. With `lean`
+/// the normals' derivatives are zero and stay so, untransformed.
+#[inline(always)]
+fn transform_interaction(t: &Transform, si: &SurfaceInteraction, lean: bool) -> SurfaceInteraction {
     let (p, p_error) = t.point_with_prior_error(si.it.p, si.it.p_error);
     let n = t.normal(si.it.n).normalize();
     let shading_n = face_forward(t.normal(si.shading.n).normalize(), n);
+    let normal_derivative = |dn: Vec3| if lean { dn } else { t.normal(dn) };
     SurfaceInteraction {
         it: Interaction {
             p,
@@ -265,14 +268,14 @@ fn transform_interaction(t: &Transform, si: &SurfaceInteraction) -> SurfaceInter
         uv: si.uv,
         dpdu: t.vector(si.dpdu),
         dpdv: t.vector(si.dpdv),
-        dndu: t.normal(si.dndu),
-        dndv: t.normal(si.dndv),
+        dndu: normal_derivative(si.dndu),
+        dndv: normal_derivative(si.dndv),
         shading: Shading {
             n: shading_n,
             dpdu: t.vector(si.shading.dpdu),
             dpdv: t.vector(si.shading.dpdv),
-            dndu: t.normal(si.shading.dndu),
-            dndv: t.normal(si.shading.dndv),
+            dndu: normal_derivative(si.shading.dndu),
+            dndv: normal_derivative(si.shading.dndv),
         },
         prim: si.prim,
     }

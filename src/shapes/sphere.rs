@@ -156,15 +156,21 @@ impl Sphere {
     }
 
     pub fn interaction(&self, r: &Ray, hit: &Hit) -> SurfaceInteraction {
+        self.interaction_for(r, hit, false)
+    }
+
+    /// [`Sphere::interaction`] with `(u, v)`, `dndu` and `dndv` left zero, for a scene whose
+    /// materials read none of them.
+    pub fn interaction_lean(&self, r: &Ray, hit: &Hit) -> SurfaceInteraction {
+        self.interaction_for(r, hit, true)
+    }
+
+    #[inline(always)]
+    fn interaction_for(&self, r: &Ray, hit: &Hit, lean: bool) -> SurfaceInteraction {
         let p = hit.data;
-        let phi = phi_of(p);
         let (radius, phi_max) = (self.radius, self.phi_max);
         let dtheta = self.theta_max - self.theta_min;
-
-        // Find parametric representation of sphere hit
-        let u = phi / phi_max;
         let theta = (p.z / radius).clamp(-1.0, 1.0).acos();
-        let v = (theta - self.theta_min) / dtheta;
 
         // Compute sphere dpdu and dpdv
         let inv_z_radius = 1.0 / (p.x * p.x + p.y * p.y).sqrt();
@@ -173,21 +179,32 @@ impl Sphere {
         let dpdu = Vec3::new(-phi_max * p.y, phi_max * p.x, 0.0);
         let dpdv = dtheta * Vec3::new(p.z * cos_phi, p.z * sin_phi, -radius * theta.sin());
 
-        // Compute sphere dndu and dndv (Weingarten equations)
-        let d2p_duu = -phi_max * phi_max * Vec3::new(p.x, p.y, 0.0);
-        let d2p_duv = dtheta * p.z * phi_max * Vec3::new(-sin_phi, cos_phi, 0.0);
-        let d2p_dvv = -dtheta * dtheta * p;
-        // Coefficients of the fundamental forms
-        let e1 = dpdu.dot(dpdu);
-        let f1 = dpdu.dot(dpdv);
-        let g1 = dpdv.dot(dpdv);
-        let n = dpdu.cross(dpdv).normalize();
-        let e2 = n.dot(d2p_duu);
-        let f2 = n.dot(d2p_duv);
-        let g2 = n.dot(d2p_dvv);
-        let inv_egf2 = 1.0 / (e1 * g1 - f1 * f1);
-        let dndu = (f2 * f1 - e2 * g1) * inv_egf2 * dpdu + (e2 * f1 - f2 * e1) * inv_egf2 * dpdv;
-        let dndv = (g2 * f1 - f2 * g1) * inv_egf2 * dpdu + (f2 * f1 - g2 * e1) * inv_egf2 * dpdv;
+        let (uv, dndu, dndv) = if lean {
+            (Vec2::ZERO, Vec3::ZERO, Vec3::ZERO)
+        } else {
+            // Find parametric representation of sphere hit
+            let u = phi_of(p) / phi_max;
+            let v = (theta - self.theta_min) / dtheta;
+
+            // Compute sphere dndu and dndv (Weingarten equations)
+            let d2p_duu = -phi_max * phi_max * Vec3::new(p.x, p.y, 0.0);
+            let d2p_duv = dtheta * p.z * phi_max * Vec3::new(-sin_phi, cos_phi, 0.0);
+            let d2p_dvv = -dtheta * dtheta * p;
+            // Coefficients of the fundamental forms
+            let e1 = dpdu.dot(dpdu);
+            let f1 = dpdu.dot(dpdv);
+            let g1 = dpdv.dot(dpdv);
+            let n = dpdu.cross(dpdv).normalize();
+            let e2 = n.dot(d2p_duu);
+            let f2 = n.dot(d2p_duv);
+            let g2 = n.dot(d2p_dvv);
+            let inv_egf2 = 1.0 / (e1 * g1 - f1 * f1);
+            let dndu =
+                (f2 * f1 - e2 * g1) * inv_egf2 * dpdu + (e2 * f1 - f2 * e1) * inv_egf2 * dpdv;
+            let dndv =
+                (g2 * f1 - f2 * g1) * inv_egf2 * dpdu + (f2 * f1 - g2 * e1) * inv_egf2 * dpdv;
+            (Vec2::new(u, v), dndu, dndv)
+        };
 
         // Compute error bounds for sphere intersection
         let p_error = gamma(5) * p.abs();
@@ -195,7 +212,7 @@ impl Sphere {
         let si = SurfaceInteraction::new(
             p,
             p_error,
-            Vec2::new(u, v),
+            uv,
             -self.world_to_object.vector(r.d),
             dpdu,
             dpdv,
@@ -204,7 +221,7 @@ impl Sphere {
             r.time,
             self.reverse_orientation ^ self.transform_swaps_handedness,
         );
-        transform_interaction(&self.object_to_world, &si)
+        transform_interaction(&self.object_to_world, &si, lean)
     }
 
     /// pbrt-v3's `Sphere::Sample(u, &pdf)`: uniform over the whole sphere, pdf 1 / area.
