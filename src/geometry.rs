@@ -254,6 +254,15 @@ pub fn coordinate_system(v1: Vec3) -> (Vec3, Vec3) {
     (v2, v1.cross(v2))
 }
 
+/// `v` of unit length, computed as [`Vec3::normalize`] computes it (times the reciprocal of
+/// the length), so in SIMD lanes it gives the same bits; glam's `Vec3A::normalize` divides
+/// by the length instead, which rounds differently.
+#[must_use]
+#[inline]
+pub fn normalize_lanes(v: Vec3A) -> Vec3A {
+    v * v.length_recip()
+}
+
 /// `n` flipped, if needed, to lie in the hemisphere of `v`.
 #[must_use]
 #[inline]
@@ -559,8 +568,8 @@ impl Transform {
     /// error bound, so the transformed origin is never behind the true one.
     #[must_use]
     pub fn ray(&self, r: &Ray) -> Ray {
-        let (mut o, o_error) = self.point_with_error(r.o);
-        let d = self.vector(r.d);
+        let (mut o, o_error) = self.point_with_error_lanes(r.o);
+        let d = Vec3A::from(self.vector(r.d));
         let length_squared = d.length_squared();
         let mut t_max = r.t_max;
         if length_squared > 0.0 {
@@ -569,8 +578,8 @@ impl Transform {
             t_max -= dt;
         }
         Ray {
-            o,
-            d,
+            o: o.into(),
+            d: d.into(),
             t_max,
             time: r.time,
         }

@@ -154,7 +154,9 @@ impl SurfaceInteraction {
         dndvs: Vec3,
         orientation_is_authoritative: bool,
     ) {
-        let mut sn = dpdus.cross(dpdvs).normalize();
+        // (In SIMD lanes: the same operations lane by lane)
+        let mut sn =
+            crate::geometry::normalize_lanes(glam::Vec3A::from(dpdus).cross(dpdvs.into())).into();
         if orientation_is_authoritative {
             self.it.n = crate::geometry::face_forward(self.it.n, sn);
         } else {

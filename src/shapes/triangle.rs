@@ -3,10 +3,12 @@
 //! watertight algorithm, and the interaction carries pbrt-v3's shading frame from per-vertex
 //! normals and tangents.
 
-use glam::{DVec2, Vec2, Vec3};
+use glam::{DVec2, Vec2, Vec3, Vec3A};
 
 use super::{Hit, Triangle};
-use crate::geometry::{coordinate_system, face_forward, gamma, Bounds3, Ray, Transform};
+use crate::geometry::{
+    coordinate_system, face_forward, gamma, normalize_lanes, Bounds3, Ray, Transform,
+};
 use crate::interaction::{Interaction, Shading, SurfaceInteraction};
 use crate::sampling::uniform_sample_triangle;
 
@@ -110,7 +112,7 @@ fn vertex_uvs(mesh: &TriangleMesh, v: [usize; 3]) -> [Vec2; 3] {
 /// frame around the geometric normal when the uv parameterization is degenerate. `None` when
 /// that normal is itself degenerate (a zero-area triangle; the hit is bogus).
 #[inline(always)]
-fn partial_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
+fn partial_derivatives(p: [Vec3A; 3], uv: [Vec2; 3]) -> Option<(Vec3A, Vec3A)> {
     // Compute deltas for triangle partial derivatives
     let duv02 = uv[0] - uv[2];
     let duv12 = uv[1] - uv[2];
@@ -131,14 +133,15 @@ fn partial_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
     if ng.length_squared() == 0.0 {
         return None;
     }
-    Some(coordinate_system(ng.normalize()))
+    let (dpdu, dpdv) = coordinate_system(normalize_lanes(ng).into());
+    Some((dpdu.into(), dpdv.into()))
 }
 
 /// [`partial_derivatives`] for pbrt-v3's default uvs `(0,0), (1,0), (1,1)`, with the same
 /// arithmetic: the determinant is exactly 1, so `dpdu = (-dp02) - (-dp12)` and
 /// `dpdv = (-0 dp02) + (-dp12)` bit for bit.
 #[inline(always)]
-fn default_uv_partial_derivatives(p: [Vec3; 3]) -> Option<(Vec3, Vec3)> {
+fn default_uv_partial_derivatives(p: [Vec3A; 3]) -> Option<(Vec3A, Vec3A)> {
     let dp02 = p[0] - p[2];
     let dp12 = p[1] - p[2];
     let dpdu = dp12 - dp02;
@@ -185,7 +188,7 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         let ng = (p[2] - p[0]).cross(p[1] - p[0]);
         if ng.length_squared() == 0.0 {
             let v = self.mesh.vertex_indices(self.index);
-            partial_derivatives(p, vertex_uvs(&self.mesh, v))?;
+            partial_derivatives(p.map(Vec3A::from), vertex_uvs(&self.mesh, v))?;
         }
         Some(Hit {
             t,
@@ -411,6 +414,8 @@ pub(crate) fn intersect_watertight_with(
 
 /// The interaction at a hit of the triangle with vertices `p`, which are those of vertex
 /// indices `v` of `mesh` (read only for the mesh's per-vertex normals, tangents and uvs).
+/// The vector arithmetic runs in SIMD lanes ([`Vec3A`]): lane by lane the same `f32`
+/// operations, so the same bits.
 #[inline(always)]
 fn interaction_at(
     mesh: &TriangleMesh,
@@ -420,6 +425,7 @@ fn interaction_at(
     hit: &Hit,
     lean: bool,
 ) -> SurfaceInteraction {
+    let p = p.map(Vec3A::from);
     let [b0, b1, b2] = hit.data.to_array();
 
     // Compute triangle partial derivatives
@@ -428,7 +434,7 @@ fn interaction_at(
     } else {
         partial_derivatives(p, vertex_uvs(mesh, v))
     }
-    .unwrap_or((Vec3::X, Vec3::Y));
+    .unwrap_or((Vec3A::X, Vec3A::Y));
 
     // Compute error bounds for triangle intersection
     let p_abs_sum = (b0 * p[0]).abs() + (b1 * p[1]).abs() + (b2 * p[2]).abs();
@@ -440,13 +446,14 @@ fn interaction_at(
     // The triangle's own normal, which overrides the constructor's dpdu x dpdv
     let nn = (p[0] - p[2]).cross(p[1] - p[2]);
     let mut si = if lean && nn.length_squared() > 0.0 {
-        let n = nn.normalize();
+        let n = normalize_lanes(nn).into();
+        let (dpdu, dpdv) = (dpdu.into(), dpdv.into());
         SurfaceInteraction {
             it: Interaction {
-                p: p_hit,
-                p_error,
+                p: p_hit.into(),
+                p_error: p_error.into(),
                 n,
-                wo: (-ray.d).normalize_or_zero(),
+                wo: (-Vec3A::from(ray.d)).normalize_or_zero().into(),
                 time: ray.time,
             },
             uv: Vec2::ZERO,
@@ -468,12 +475,12 @@ fn interaction_at(
         let uv = vertex_uvs(mesh, v);
         let uv_hit = b0 * uv[0] + b1 * uv[1] + b2 * uv[2];
         let mut si = SurfaceInteraction::new(
-            p_hit,
-            p_error,
+            p_hit.into(),
+            p_error.into(),
             uv_hit,
             -ray.d,
-            dpdu,
-            dpdv,
+            dpdu.into(),
+            dpdv.into(),
             Vec3::ZERO,
             Vec3::ZERO,
             ray.time,
@@ -481,7 +488,7 @@ fn interaction_at(
         );
         // Override surface normal for the triangle
         let n = if nn.length_squared() > 0.0 {
-            nn.normalize()
+            normalize_lanes(nn).into()
         } else {
             si.it.n
         };
@@ -489,15 +496,16 @@ fn interaction_at(
         si.shading.n = n;
         si
     };
-    let n = si.it.n;
+    let n = Vec3A::from(si.it.n);
+    let vertex = |a: &[Vec3], i: usize| Vec3A::from(a[v[i]]);
 
     if mesh.n.is_some() || mesh.s.is_some() {
         // Initialize triangle shading geometry: shading normal ns
         let ns = match &mesh.n {
             Some(mn) => {
-                let ns = b0 * mn[v[0]] + b1 * mn[v[1]] + b2 * mn[v[2]];
+                let ns = b0 * vertex(mn, 0) + b1 * vertex(mn, 1) + b2 * vertex(mn, 2);
                 if ns.length_squared() > 0.0 {
-                    ns.normalize()
+                    normalize_lanes(ns)
                 } else {
                     n
                 }
@@ -505,24 +513,26 @@ fn interaction_at(
             None => n,
         };
         // Shading tangent ss
+        let dpdu = Vec3A::from(si.dpdu);
         let mut ss = match &mesh.s {
             Some(ms) => {
-                let ss = b0 * ms[v[0]] + b1 * ms[v[1]] + b2 * ms[v[2]];
+                let ss = b0 * vertex(ms, 0) + b1 * vertex(ms, 1) + b2 * vertex(ms, 2);
                 if ss.length_squared() > 0.0 {
-                    ss.normalize()
+                    normalize_lanes(ss)
                 } else {
-                    si.dpdu.normalize()
+                    normalize_lanes(dpdu)
                 }
             }
-            None => si.dpdu.normalize(),
+            None => normalize_lanes(dpdu),
         };
         // Shading bitangent ts, and ss adjusted to be orthogonal to it
         let mut ts = ss.cross(ns);
         if ts.length_squared() > 0.0 {
-            ts = ts.normalize();
+            ts = normalize_lanes(ts);
             ss = ts.cross(ns);
         } else {
-            (ss, ts) = coordinate_system(ns);
+            let (s, t) = coordinate_system(ns.into());
+            (ss, ts) = (s.into(), t.into());
         }
         // dndu and dndv from the vertex normals
         let (dndu, dndv) = match &mesh.n {
@@ -530,11 +540,11 @@ fn interaction_at(
                 let uv = vertex_uvs(mesh, v);
                 let duv02 = uv[0] - uv[2];
                 let duv12 = uv[1] - uv[2];
-                let dn1 = mn[v[0]] - mn[v[2]];
-                let dn2 = mn[v[1]] - mn[v[2]];
+                let dn1 = vertex(mn, 0) - vertex(mn, 2);
+                let dn2 = vertex(mn, 1) - vertex(mn, 2);
                 let determinant = duv02.x * duv12.y - duv02.y * duv12.x;
                 if determinant.abs() < 1e-8 {
-                    (Vec3::ZERO, Vec3::ZERO)
+                    (Vec3A::ZERO, Vec3A::ZERO)
                 } else {
                     let inv_det = 1.0 / determinant;
                     (
@@ -543,9 +553,9 @@ fn interaction_at(
                     )
                 }
             }
-            _ => (Vec3::ZERO, Vec3::ZERO),
+            _ => (Vec3A::ZERO, Vec3A::ZERO),
         };
-        si.set_shading_geometry(ss, ts, dndu, dndv, true);
+        si.set_shading_geometry(ss.into(), ts.into(), dndu.into(), dndv.into(), true);
     }
 
     // Ensure correct orientation of the geometric normal
