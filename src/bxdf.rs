@@ -14,7 +14,7 @@
 
 use std::f32::consts::FRAC_1_PI;
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3A};
 
 use crate::geometry::coordinate_system;
 use crate::interaction::SurfaceInteraction;
@@ -412,16 +412,20 @@ impl Bsdf {
     /// [`coordinate_system`]; a `dpdu` noticeably off the tangent plane is made orthogonal.
     #[must_use]
     pub fn new(si: &SurfaceInteraction, eta: f32) -> Bsdf {
-        let ng_raw = si.it.n.try_normalize();
-        let ns = si.shading.n.try_normalize().or(ng_raw).unwrap_or(Vec3::Z);
+        // (In SIMD lanes: the same operations lane by lane)
+        let ng_raw = Vec3A::from(si.it.n).try_normalize();
+        let ns = Vec3A::from(si.shading.n)
+            .try_normalize()
+            .or(ng_raw)
+            .unwrap_or(Vec3A::Z);
         let ng = ng_raw.unwrap_or(ns);
-        let (ss, ts) = shading_tangents(ns, si.shading.dpdu);
+        let (ss, ts) = shading_tangents(ns, si.shading.dpdu.into());
         Bsdf {
             eta,
-            ns,
-            ng,
-            ss,
-            ts,
+            ns: ns.into(),
+            ng: ng.into(),
+            ss: ss.into(),
+            ts: ts.into(),
             bxdfs: [None; Bsdf::MAX_BXDFS],
             count: 0,
         }
@@ -589,7 +593,7 @@ impl Bsdf {
 ///
 /// pbrt-v3 uses `normalize(dpdu)` directly; that is kept whenever `dpdu` already lies in the
 /// tangent plane (all of pbrt's shapes make it so), so frames match pbrt-v3 bit for bit there.
-fn shading_tangents(ns: Vec3, dpdu: Vec3) -> (Vec3, Vec3) {
+fn shading_tangents(ns: Vec3A, dpdu: Vec3A) -> (Vec3A, Vec3A) {
     if let Some(s) = dpdu.try_normalize() {
         let d = s.dot(ns);
         if d.abs() < 1e-4 {
@@ -602,5 +606,6 @@ fn shading_tangents(ns: Vec3, dpdu: Vec3) -> (Vec3, Vec3) {
             }
         }
     }
-    coordinate_system(ns)
+    let (s, t) = coordinate_system(ns.into());
+    (s.into(), t.into())
 }
