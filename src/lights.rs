@@ -19,10 +19,10 @@
 
 use std::f32::consts::PI;
 
-use glam::{Mat4, Vec2, Vec3, Vec3A};
+use glam::{Mat4, Vec2, Vec3};
 
 use crate::bvh::Bvh;
-use crate::geometry::{coordinate_system, normalize_lanes, Bounds3, Ray, Transform};
+use crate::geometry::{coordinate_system, Bounds3, Ray, Transform};
 use crate::interaction::Interaction;
 use crate::sampling::{
     concentric_sample_disk, cosine_hemisphere_pdf, cosine_sample_hemisphere, uniform_cone_pdf,
@@ -323,12 +323,11 @@ impl Light {
             }
             Light::DiffuseArea(al) => {
                 let (p_shape, pdf) = al.shape.sample_given_area(reference, u, || al.area)?;
-                // (In SIMD lanes: the same operations lane by lane)
-                let to_light = Vec3A::from(p_shape.p) - Vec3A::from(reference.p);
+                let to_light = p_shape.p - reference.p;
                 if pdf == 0.0 || to_light.length_squared() == 0.0 {
                     return None;
                 }
-                let wi: Vec3 = normalize_lanes(to_light).into();
+                let wi = to_light.normalize();
                 Some(LightLiSample {
                     li: al.l(&p_shape, -wi),
                     wi,

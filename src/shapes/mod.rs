@@ -30,9 +30,9 @@ pub(crate) use triangle::{intersect_watertight_with, WatertightRay};
 
 use std::sync::Arc;
 
-use glam::{Vec2, Vec3, Vec3A};
+use glam::{Vec2, Vec3};
 
-use crate::geometry::{face_forward, normalize_lanes, Bounds3, Ray, Transform};
+use crate::geometry::{face_forward, Bounds3, Ray, Transform};
 use crate::interaction::{Interaction, Shading, SurfaceInteraction};
 
 /// One triangle of a mesh; `M` is how the mesh is held (shared, or borrowed by the BVH for
@@ -234,14 +234,12 @@ impl Shape {
 /// The generic conversion of an area-measure pdf at `it` into solid angle at `reference`;
 /// 0 for a coincident point and for an infinite result (pbrt-v3 `Shape::Sample(ref, u)`).
 fn area_to_solid_angle(reference: &Interaction, it: &Interaction, pdf_area: f32) -> f32 {
-    // (In SIMD lanes: the same operations lane by lane)
-    let (p_ref, p) = (Vec3A::from(reference.p), Vec3A::from(it.p));
-    let wi = p - p_ref;
+    let wi = it.p - reference.p;
     if wi.length_squared() == 0.0 {
         return 0.0;
     }
-    let wi = normalize_lanes(wi);
-    let pdf = pdf_area * p_ref.distance_squared(p) / Vec3A::from(it.n).dot(-wi).abs();
+    let wi = wi.normalize();
+    let pdf = pdf_area * reference.p.distance_squared(it.p) / it.n.dot(-wi).abs();
     if pdf.is_infinite() {
         0.0
     } else {

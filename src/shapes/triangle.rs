@@ -244,28 +244,24 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
     pub(crate) fn sample_area_given(&self, u: Vec2, area: f32) -> (Interaction, f32) {
         let mesh = &*self.mesh;
         let v = mesh.vertex_indices(self.index);
-        // (In SIMD lanes: the same operations lane by lane)
-        let vertex = |a: &[Vec3], i: usize| Vec3A::from(a[v[i]]);
-        let [p0, p1, p2] = [0, 1, 2].map(|i| vertex(&mesh.p, i));
+        let [p0, p1, p2] = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
         let b = uniform_sample_triangle(u);
         let b2 = 1.0 - b.x - b.y;
         let p = b.x * p0 + b.y * p1 + b2 * p2;
         // Compute surface normal for sampled point on triangle
         let mut n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
         if let Some(mn) = &mesh.n {
-            let ns = b.x * vertex(mn, 0) + b.y * vertex(mn, 1) + b2 * vertex(mn, 2);
-            if n.dot(ns) < 0.0 {
-                n = -n;
-            }
+            let ns = b.x * mn[v[0]] + b.y * mn[v[1]] + b2 * mn[v[2]];
+            n = face_forward(n, ns);
         } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
             n = -n;
         }
         // Compute error bounds for sampled point on triangle
         let p_abs_sum = (b.x * p0).abs() + (b.y * p1).abs() + (b2 * p2).abs();
         let it = Interaction {
-            p: p.into(),
-            p_error: (gamma(6) * p_abs_sum).into(),
-            n: n.into(),
+            p,
+            p_error: gamma(6) * p_abs_sum,
+            n,
             ..Default::default()
         };
         (it, 1.0 / area)
