@@ -624,24 +624,29 @@ impl Transform {
     }
 }
 
+/// Floats at the edges of `next_float_up`'s cases: zeros of both signs, ones, the smallest
+/// subnormals, the largest finite values and the infinities.
+#[cfg(test)]
+pub(crate) const FLOAT_EDGES: [f32; 10] = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    f32::from_bits(1),
+    -f32::from_bits(1),
+    f32::MAX,
+    -f32::MAX,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn next_float_steps_one_ulp() {
-        let edges = [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            f32::from_bits(1),
-            -f32::from_bits(1),
-            f32::MAX,
-            -f32::MAX,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-        ];
+        let edges = FLOAT_EDGES;
         for (i, &x) in edges.iter().enumerate() {
             let y = edges[(i + 3) % edges.len()];
             let lanes = next_float_up_lanes(Vec4::new(x, y, -x, 1e-30));

@@ -333,7 +333,7 @@ mod portable {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{next_float_down, next_float_up};
+    use crate::geometry::{next_float_down, next_float_up, FLOAT_EDGES};
     use crate::rng::Rng;
 
     /// pbrt-v3's scalar `EFloat` interval arithmetic, which the lanes must reproduce.
@@ -462,18 +462,8 @@ mod tests {
                         );
                     }
                 }
-                // Widening at the edges: zeros, the smallest subnormals, the largest finite
-                // values and infinities
-                for x in [
-                    0.0,
-                    -0.0,
-                    f32::from_bits(1),
-                    -f32::from_bits(1),
-                    f32::MAX,
-                    -f32::MAX,
-                    f32::INFINITY,
-                    f32::NEG_INFINITY,
-                ] {
+                // Widening at the edges
+                for x in FLOAT_EDGES {
                     let w = E::new(x, x).widened();
                     assert_eq!(w.neg_low().to_bits(), next_float_up(x).to_bits(), "{x}");
                     assert_eq!(w.high().to_bits(), next_float_up(x).to_bits(), "{x}");
