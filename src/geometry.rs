@@ -486,17 +486,9 @@ impl Transform {
         }
     }
 
-    /// Applies the transform to a point and returns a bound on the absolute rounding error.
-    #[must_use]
-    #[inline]
-    pub fn point_with_error(&self, p: Vec3) -> (Vec3, Vec3) {
-        let (p, error) = self.point_with_error_lanes(p);
-        (p.into(), error.into())
-    }
-
-    /// [`Transform::point_with_error`] in SIMD lanes: the products [`Transform::point`] sums
-    /// are the ones the error bound sums the magnitudes of, so they are made once; lane by
-    /// lane the operations are the same.
+    /// Applies the transform to a point and returns a bound on the absolute rounding error,
+    /// in SIMD lanes: the products [`Transform::point`] sums are the ones the error bound sums
+    /// the magnitudes of, so they are made once; lane by lane the operations are the same.
     #[inline]
     fn point_with_error_lanes(&self, p: Vec3) -> (Vec3A, Vec3A) {
         let m = &self.m;
@@ -536,15 +528,7 @@ impl Transform {
         self.m.transform_vector3(v)
     }
 
-    /// Applies the transform to a vector with a bound on the rounding error.
-    #[must_use]
-    #[inline]
-    pub fn vector_with_error(&self, v: Vec3) -> (Vec3, Vec3) {
-        let (v, error) = self.vector_with_error_lanes(v);
-        (v.into(), error.into())
-    }
-
-    /// [`Transform::vector_with_error`] in SIMD lanes, as in
+    /// Applies the transform to a vector with a bound on the rounding error, in SIMD lanes as
     /// [`Transform::point_with_error_lanes`].
     #[inline]
     fn vector_with_error_lanes(&self, v: Vec3) -> (Vec3A, Vec3A) {
@@ -700,7 +684,7 @@ mod tests {
         let t = Transform::rotate(37.0, Vec3::new(0.2, 1.0, 0.3))
             * Transform::translate(Vec3::splat(1e4));
         let p = Vec3::new(0.123, 4.56, -7.89);
-        let (q, err) = t.point_with_error(p);
+        let (q, err) = t.point_with_error_lanes(p);
         let m = t.m.as_dmat4();
         let exact = m.transform_point3(p.as_dvec3());
         for i in 0..3 {
