@@ -33,7 +33,8 @@ pub struct BenchPoint {
     pub rel_mse: f64,
 }
 
-/// Renders `scene` at each sample count and measures it against `reference`.
+/// Renders `scene` at each sample count, `runs` times each (the fastest kept), and measures
+/// it against `reference`.
 ///
 /// # Errors
 /// A message if the scene cannot be loaded or the reference read.
@@ -42,33 +43,44 @@ pub fn run(
     reference: &Image,
     spps: &[u32],
     seed: u64,
+    runs: u32,
 ) -> Result<Vec<BenchPoint>, String> {
     spps.iter()
-        .map(|&spp| render_point(scene, reference, spp, seed))
+        .map(|&spp| render_point(scene, reference, spp, seed, runs))
         .collect()
 }
 
-/// Renders `scene` once with `spp` samples per pixel, timing the whole run (loading
-/// included), and measures the image against `reference`. The point records the count the
+/// Renders `scene` with `spp` samples per pixel `runs` times (at least once), timing each
+/// whole run (loading included) and keeping the fastest, so that a slow spell of a shared
+/// machine during one run does not count; the image is the same every time (the render is
+/// deterministic), and it is measured against `reference`. The point records the count the
 /// sampler took, which may differ from `spp` (the stratified sampler takes a square).
 fn render_point(
     scene: &Path,
     reference: &Image,
     spp: u32,
     seed: u64,
+    runs: u32,
 ) -> Result<BenchPoint, String> {
-    let start = Instant::now();
-    let mut setup = load(scene, bench_options(spp, seed))?;
-    let taken = setup.sampler.samples_per_pixel();
-    let stats = integrator::render(&mut setup, &Progress::default());
-    let image = setup.film.image();
-    let wall_s = start.elapsed().as_secs_f64();
+    let mut best: Option<(f64, u64, u64, Image)> = None;
+    for _ in 0..runs.max(1) {
+        let start = Instant::now();
+        let mut setup = load(scene, bench_options(spp, seed))?;
+        let taken = setup.sampler.samples_per_pixel();
+        let stats = integrator::render(&mut setup, &Progress::default());
+        let image = setup.film.image();
+        let wall_s = start.elapsed().as_secs_f64();
+        if best.as_ref().is_none_or(|b| wall_s < b.0) {
+            best = Some((wall_s, taken, stats.total_rays(), image));
+        }
+    }
+    let (wall_s, taken, rays, image) = best.expect("at least one run");
     let rel_mse = imgdiff::diff(&image, reference)?.rel_mse;
     Ok(BenchPoint {
         who: "pbrt-rs".into(),
         spp: u32::try_from(taken).unwrap_or(u32::MAX),
         wall_s,
-        rays: stats.total_rays(),
+        rays,
         rel_mse,
     })
 }
@@ -186,7 +198,7 @@ pub struct EqualTime {
 /// For each of pbrt-v3's points, renders `scene` with as many samples per pixel as
 /// `model` predicts fit in pbrt-v3's wall time (a count the scene's sampler takes exactly if
 /// [`spp_candidates`] has one, else one it rounds down) and measures its error: the
-/// equal-time comparison.
+/// equal-time comparison. Each render is timed as the fastest of `runs`.
 ///
 /// # Errors
 /// A message if the scene cannot be loaded.
@@ -196,6 +208,7 @@ pub fn equal_time(
     model: TimeModel,
     pbrt_v3: &[BenchPoint],
     seed: u64,
+    runs: u32,
 ) -> Result<Vec<EqualTime>, String> {
     let mut out = Vec::new();
     for v3 in pbrt_v3 {
@@ -208,7 +221,7 @@ pub fn equal_time(
         })?;
         out.push(EqualTime {
             pbrt_v3: v3.clone(),
-            pbrt_rs: render_point(scene, reference, spp, seed)?,
+            pbrt_rs: render_point(scene, reference, spp, seed, runs)?,
         });
     }
     Ok(out)

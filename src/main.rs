@@ -106,6 +106,10 @@ struct BenchCli {
     /// (from a fit of this run's times) and compare the errors. Needs --manifest.
     #[arg(long)]
     equal_time: bool,
+    /// Render each point this many times and keep the fastest (the image is the same), so a
+    /// slow spell of the machine during one run does not count.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
+    runs: u32,
     #[arg(long)]
     csv: Option<PathBuf>,
     #[arg(long)]
@@ -240,7 +244,7 @@ fn bench_main(cli: BenchCli) -> ExitCode {
         }
         let reference = imageio::read_image(&cli.reference)
             .map_err(|e| format!("{}: {e}", cli.reference.display()))?;
-        let mut points = bench::run(&cli.scene, &reference, &cli.spp, cli.seed)?;
+        let mut points = bench::run(&cli.scene, &reference, &cli.spp, cli.seed, cli.runs)?;
         let model = bench::TimeModel::fit(&points);
         let mut equal = Vec::new();
         if let Some(m) = &cli.manifest {
@@ -254,7 +258,8 @@ fn bench_main(cli: BenchCli) -> ExitCode {
                         cli.scene.display()
                     ));
                 }
-                equal = bench::equal_time(&cli.scene, &reference, model, &theirs, cli.seed)?;
+                equal =
+                    bench::equal_time(&cli.scene, &reference, model, &theirs, cli.seed, cli.runs)?;
                 points.extend(equal.iter().map(|e| e.pbrt_rs.clone()));
             }
             points.extend(theirs);

@@ -145,3 +145,63 @@ fn equal_time_refuses_a_manifest_without_usable_points() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("has no pbrt-v3 point"), "{stderr}");
 }
+
+/// The `pbrt-rs` rows of `bench`'s first table: (spp, relMSE) each.
+fn curve(stdout: &str) -> Vec<(String, String)> {
+    stdout
+        .lines()
+        .take_while(|l| !l.is_empty())
+        .filter(|l| l.starts_with("pbrt-rs"))
+        .map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            (f[1].to_string(), f[4].to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn more_runs_keep_the_same_images() {
+    // Only the time is the fastest of the runs; the render is deterministic, so the sample
+    // counts and errors are those of a single run.
+    let (scene, reference, _) = fixture("runs", "0.3");
+    let bench = |runs: &str| {
+        let o = run(&[
+            "bench".as_ref(),
+            scene.as_os_str(),
+            "--ref".as_ref(),
+            reference.as_os_str(),
+            "--spp".as_ref(),
+            "1,4".as_ref(),
+            "--runs".as_ref(),
+            runs.as_ref(),
+        ]);
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(
+            o.status.success(),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        curve(&stdout)
+    };
+    let once = bench("1");
+    assert_eq!(once.len(), 2, "{once:?}");
+    assert_eq!(bench("3"), once);
+}
+
+#[test]
+fn runs_must_be_at_least_one() {
+    let dir = scratch();
+    let scene = dir.join("zero_runs.pbrt");
+    std::fs::write(&scene, SCENE).unwrap();
+    let o = run(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--ref".as_ref(),
+        scene.as_os_str(),
+        "--runs".as_ref(),
+        "0".as_ref(),
+    ]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("--runs"), "{stderr}");
+}
