@@ -198,7 +198,9 @@ pub struct EqualTime {
 /// For each of pbrt-v3's points, renders `scene` with as many samples per pixel as
 /// `model` predicts fit in pbrt-v3's wall time (a count the scene's sampler takes exactly if
 /// [`spp_candidates`] has one, else one it rounds down) and measures its error: the
-/// equal-time comparison. Each render is timed as the fastest of `runs`.
+/// equal-time comparison. Each render is timed as the fastest of `runs`; one that still takes
+/// longer than pbrt-v3 did (the fit is from this machine's times, which move) is made again
+/// with fewer samples ([`fewer_samples`]), up to [`MAX_EQUAL_TIME_TRIES`] renders in all.
 ///
 /// # Errors
 /// A message if the scene cannot be loaded.
@@ -212,19 +214,42 @@ pub fn equal_time(
 ) -> Result<Vec<EqualTime>, String> {
     let mut out = Vec::new();
     for v3 in pbrt_v3 {
-        let want = model.spp_within(v3.wall_s);
-        // Each try loads the scene, to ask its sampler
-        let spp = choose_spp(want, |n| {
-            Ok(load(scene, bench_options(n, seed))?
-                .sampler
-                .samples_per_pixel())
-        })?;
+        let mut want = model.spp_within(v3.wall_s);
+        let mut tries = 0;
+        let point = loop {
+            // Each try loads the scene, to ask its sampler
+            let spp = choose_spp(want, |n| {
+                Ok(load(scene, bench_options(n, seed))?
+                    .sampler
+                    .samples_per_pixel())
+            })?;
+            let point = render_point(scene, reference, spp, seed, runs)?;
+            tries += 1;
+            match fewer_samples(point.spp, v3.wall_s, point.wall_s) {
+                Some(n) if tries < MAX_EQUAL_TIME_TRIES => want = n,
+                _ => break point,
+            }
+        };
         out.push(EqualTime {
             pbrt_v3: v3.clone(),
-            pbrt_rs: render_point(scene, reference, spp, seed, runs)?,
+            pbrt_rs: point,
         });
     }
     Ok(out)
+}
+
+/// Renders [`equal_time`] makes for one of pbrt-v3's points at most.
+const MAX_EQUAL_TIME_TRIES: u32 = 4;
+
+/// When a render of `spp` samples took `took_s`, over the budget `budget_s` the fit predicted
+/// it would meet, the count to try instead: `spp` scaled down by the overrun, and at least one
+/// fewer. `None` when the render kept to the budget or had one sample.
+fn fewer_samples(spp: u32, budget_s: f64, took_s: f64) -> Option<u32> {
+    if took_s <= budget_s || spp <= 1 {
+        return None;
+    }
+    let scaled = (f64::from(spp) * budget_s / took_s).floor();
+    Some((scaled.max(1.0) as u32).min(spp - 1))
 }
 
 /// A plain-text table of equal-time comparisons: each renderer's samples, wall time and
@@ -694,6 +719,20 @@ mod tests {
             point("pbrt-rs", 2, 0.05, 0.1),
         ];
         assert_eq!(TimeModel::fit(&neg).unwrap().fixed_s, 0.0);
+    }
+
+    #[test]
+    fn an_overrun_asks_for_fewer_samples() {
+        // Within the budget, or down to one sample: nothing to retry.
+        assert_eq!(fewer_samples(20, 1.0, 0.99), None);
+        assert_eq!(fewer_samples(20, 1.0, 1.0), None);
+        assert_eq!(fewer_samples(1, 1.0, 5.0), None);
+        // 10% over: the count scaled by the overrun, 20 / 1.1 -> 18.
+        assert_eq!(fewer_samples(20, 1.0, 1.1), Some(18));
+        // A tiny overrun still takes one sample off.
+        assert_eq!(fewer_samples(20, 1.0, 1.0001), Some(19));
+        // A huge one stops at one sample.
+        assert_eq!(fewer_samples(20, 0.001, 1.0), Some(1));
     }
 
     #[test]
