@@ -10,6 +10,8 @@
 //! per thread count, timing the process's user CPU time and wall time, and checks that every
 //! image equals the all-on one bit for bit.
 
+pub mod manifest;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -552,12 +554,31 @@ pub fn switch_configs(alone: bool) -> Vec<(String, Skips)> {
 }
 
 /// User CPU time of the whole process so far (every thread, finished ones too), seconds.
-#[cfg(unix)]
 #[must_use]
 pub fn process_user_seconds() -> f64 {
+    user_seconds(Who::Process)
+}
+
+/// User CPU time of the process's finished and waited-for children, seconds.
+#[must_use]
+pub fn children_user_seconds() -> f64 {
+    user_seconds(Who::Children)
+}
+
+enum Who {
+    Process,
+    Children,
+}
+
+#[cfg(unix)]
+fn user_seconds(who: Who) -> f64 {
+    let who = match who {
+        Who::Process => libc::RUSAGE_SELF,
+        Who::Children => libc::RUSAGE_CHILDREN,
+    };
     // SAFETY: getrusage only writes the struct it is given.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
+    if unsafe { libc::getrusage(who, &mut usage) } != 0 {
         return f64::NAN;
     }
     usage.ru_utime.tv_sec as f64 + usage.ru_utime.tv_usec as f64 * 1e-6
@@ -565,8 +586,7 @@ pub fn process_user_seconds() -> f64 {
 
 /// User CPU time is not measured on this platform (NaN).
 #[cfg(not(unix))]
-#[must_use]
-pub fn process_user_seconds() -> f64 {
+fn user_seconds(_who: Who) -> f64 {
     f64::NAN
 }
 

@@ -32,6 +32,10 @@ struct Cli {
     /// Samples per pixel, overriding the Sampler's.
     #[arg(long)]
     spp: Option<u32>,
+    /// A Sampler directive replacing the scene's, e.g.
+    /// 'Sampler "halton" "integer pixelsamples" [1024]'.
+    #[arg(long, value_name = "DIRECTIVE")]
+    sampler: Option<String>,
     /// Seed for the samplers' randomization; 0 reproduces pbrt-v3.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -141,6 +145,33 @@ struct BenchSwitchesCli {
     alone: bool,
 }
 
+/// `pbrt-rs bench-manifest MANIFEST.tsv`: every row of pbrt-v3's reference manifest rendered
+/// again as pbrt-v3 rendered it, round-robin, beside pbrt-v3's times and errors.
+#[derive(Parser, Debug)]
+#[command(name = "pbrt-rs bench-manifest")]
+struct BenchManifestCli {
+    manifest: PathBuf,
+    /// The directory the manifest's scene paths start from.
+    #[arg(long, default_value = ".")]
+    root: PathBuf,
+    /// Rounds over the rows; each row's fastest run counts.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    rounds: u32,
+    #[arg(long, default_value_t = 2)]
+    nthreads: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Only the rows whose image name contains one of these (repeatable).
+    #[arg(long)]
+    only: Vec<String>,
+    /// Only the rows of at most this many samples per pixel.
+    #[arg(long)]
+    max_spp: Option<u32>,
+    /// The summary's median leaves out rows where pbrt-v3 took less than this (seconds).
+    #[arg(long, default_value_t = 0.2)]
+    min_wall: f64,
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     match args.get(1).map(String::as_str) {
@@ -148,6 +179,9 @@ fn main() -> ExitCode {
         Some("bench") => return bench_main(BenchCli::parse_from(args.iter().skip(1))),
         Some("bench-switches") => {
             return bench_switches_main(BenchSwitchesCli::parse_from(args.iter().skip(1)))
+        }
+        Some("bench-manifest") => {
+            return bench_manifest_main(BenchManifestCli::parse_from(args.iter().skip(1)))
         }
         _ => {}
     }
@@ -293,6 +327,50 @@ fn bench_main(cli: BenchCli) -> ExitCode {
     }
 }
 
+fn bench_manifest_main(cli: BenchManifestCli) -> ExitCode {
+    use bench::manifest;
+    let result = (|| -> Result<(), String> {
+        let all = manifest::read(&cli.manifest, &cli.root)?;
+        let rows: Vec<manifest::Row> = all
+            .iter()
+            .filter(|r| cli.only.is_empty() || cli.only.iter().any(|o| r.name().contains(o)))
+            .filter(|r| cli.max_spp.is_none_or(|m| r.spp <= m))
+            .cloned()
+            .collect();
+        if rows.is_empty() {
+            return Err(format!("{}: no rows selected", cli.manifest.display()));
+        }
+        let exe =
+            std::env::current_exe().map_err(|e| format!("cannot find pbrt-rs itself: {e}"))?;
+        let scratch =
+            std::env::temp_dir().join(format!("pbrt-rs-bench-manifest-{}", std::process::id()));
+        std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
+        let settings = manifest::Settings {
+            exe: &exe,
+            rounds: cli.rounds,
+            nthreads: cli.nthreads.max(1),
+            seed: cli.seed,
+            scratch: &scratch,
+        };
+        let measured = manifest::run(&rows, &all, &settings, &mut |round, row, wall_s| {
+            eprintln!("round {} {} {wall_s:.3} s", round + 1, row.name());
+        });
+        let _ = std::fs::remove_dir_all(&scratch);
+        let text = manifest::table(&measured?, cli.min_wall);
+        if write_stdout(&text) != ExitCode::SUCCESS {
+            return Err("cannot write the table to standard output".into());
+        }
+        Ok(())
+    })();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn bench_switches_main(cli: BenchSwitchesCli) -> ExitCode {
     let configs = bench::switch_configs(cli.alone);
     let mut all = Vec::new();
@@ -355,6 +433,7 @@ fn render_main(cli: Cli) -> ExitCode {
         crop_window: cli.cropwindow.as_ref().map(|c| [c[0], c[1], c[2], c[3]]),
         print_diagnostics: !cli.quiet,
         variance: cli.variance.is_some(),
+        sampler: cli.sampler.clone(),
     };
     let mut builder = api::SceneBuilder::new(options.clone());
     for scene in &cli.scenes {

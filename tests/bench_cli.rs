@@ -205,3 +205,114 @@ fn runs_must_be_at_least_one() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("--runs"), "{stderr}");
 }
+
+/// A manifest of three rows of one scene: 4 spp as in the scene, the 256-spp reference, and a
+/// row pbrt-v3 rendered with another sampler (`fam-halton_8`, its reference found by cutting
+/// its name at the last `-`). The "pbrt-v3" images are pbrt-rs's own renders of each row.
+fn manifest_fixture() -> (PathBuf, PathBuf) {
+    let root = scratch().join("manifest");
+    std::fs::create_dir_all(root.join("scenes")).unwrap();
+    std::fs::create_dir_all(root.join("refs")).unwrap();
+    let scene = root.join("scenes/fam_4.pbrt");
+    std::fs::write(&scene, SCENE).unwrap();
+    let halton = "Sampler \"halton\" \"integer pixelsamples\" [8]";
+    for (name, args) in [
+        ("fam_4", vec!["--spp", "4"]),
+        ("fam_256", vec!["--spp", "256"]),
+        ("fam-halton_8", vec!["--sampler", halton]),
+    ] {
+        let out = root.join(format!("refs/{name}.exr"));
+        let mut a: Vec<&std::ffi::OsStr> = vec!["--quiet".as_ref()];
+        a.extend(args.iter().map(std::ffi::OsStr::new));
+        a.extend([scene.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+        let o = run(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let manifest = root.join("refs/MANIFEST.tsv");
+    let row = |name: &str, sampler: &str, spp: u32| {
+        format!("refs/{name}.exr\tscenes/fam_4.pbrt\t{sampler}\t{spp}\t1.5\t3.0\t10\t0\t0\n")
+    };
+    std::fs::write(
+        &manifest,
+        format!(
+            "# test\nimage\tscene\tsampler\tspp\twall_s\tuser_s\tmaxrss_MiB\tcamera_rays\tshadow_rays\n{}{}{}",
+            row("fam_4", "as in scene", 4),
+            row("fam_256", "as in scene", 256),
+            row("fam-halton_8", halton, 8),
+        ),
+    )
+    .unwrap();
+    (root, manifest)
+}
+
+#[test]
+fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
+    let (root, manifest) = manifest_fixture();
+    let o = run(&[
+        "bench-manifest".as_ref(),
+        manifest.as_os_str(),
+        "--root".as_ref(),
+        root.as_os_str(),
+        "--rounds".as_ref(),
+        "2".as_ref(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // image, spp, times, ratios, pbrt-rs relMSE, pbrt-v3 relMSE, reference
+    let rows: Vec<Vec<&str>> = stdout
+        .lines()
+        .filter(|l| l.starts_with("| fam"))
+        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), 3, "{stdout}");
+    for r in &rows {
+        assert_eq!(r[8], "fam_256", "{stdout}");
+        if r[0] == "fam_256" {
+            assert_eq!(r[7], "(the reference)", "{stdout}");
+            assert_eq!(r[6].parse::<f64>().unwrap(), 0.0, "{stdout}");
+        } else {
+            // The same render as the stand-in pbrt-v3 image: the same error, so the Halton
+            // row was rendered with its own sampler, not the scene's stratified one
+            assert_eq!(r[6], r[7], "{stdout}");
+            assert!(r[6].parse::<f64>().unwrap() > 0.0, "{stdout}");
+        }
+    }
+    assert!(
+        stdout.contains("3 rows where pbrt-v3 took at least 0.2 s"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn a_sampler_override_must_be_a_sampler_directive() {
+    let dir = scratch();
+    let scene = dir.join("override.pbrt");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = dir.join("override.exr");
+    for (text, expect) in [
+        (
+            "Film \"image\"",
+            "sampler override has no Sampler directive",
+        ),
+        (
+            "Sampler \"halton\" \"integer pixelsamples\" [4",
+            "sampler override:1:",
+        ),
+    ] {
+        let o = run(&[
+            "--sampler".as_ref(),
+            text.as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert!(!o.status.success(), "{text}");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(stderr.contains(expect), "{text}: {stderr}");
+    }
+    assert!(!out.exists());
+}

@@ -54,6 +54,10 @@ pub struct Options {
     pub print_diagnostics: bool,
     /// Keep per-pixel sample statistics for a variance image.
     pub variance: bool,
+    /// A `Sampler` directive, in scene syntax, that replaces the scene's, e.g.
+    /// `Sampler "halton" "integer pixelsamples" [1024]` (how the reference manifest's sampler
+    /// column says pbrt-v3 rendered a scene); `spp` still applies on top of it.
+    pub sampler: Option<String>,
 }
 
 /// Largest `samples per pixel * dimensions` of the samplers that precompute each pixel's
@@ -198,6 +202,32 @@ impl SceneBuilder {
             .iter()
             .filter(|d| d.severity == Severity::Error)
             .count()
+    }
+
+    /// The `Sampler` directive of [`Options::sampler`], read by a builder of its own; its
+    /// diagnostics are reported here (named "sampler override" for their location).
+    fn sampler_override(&mut self, text: &str) -> Option<(String, ParamSet, Loc)> {
+        const NAME: &str = "sampler override";
+        let mut reader = SceneBuilder::new(Options::default());
+        let parsed = pbrt_parser::parse_str(text, NAME, &mut reader);
+        let mut diagnostics = std::mem::take(&mut reader.diagnostics);
+        if let Err(e) = parsed {
+            diagnostics.push(e);
+        }
+        let failed = diagnostics.iter().any(|d| d.severity == Severity::Error);
+        for d in diagnostics {
+            self.report(d);
+        }
+        if failed {
+            return None;
+        }
+        if reader.sampler.is_none() {
+            self.error(
+                &Loc::unknown(),
+                format!("{NAME} has no Sampler directive: `{text}`"),
+            );
+        }
+        reader.sampler
     }
 
     fn report(&mut self, d: Diagnostic) {

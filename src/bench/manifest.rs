@@ -1,0 +1,403 @@
+//! `pbrt-rs bench-manifest MANIFEST.tsv`: every row of pbrt-v3's reference manifest rendered
+//! again by pbrt-rs, as pbrt-v3 rendered it (the row's sample count, or the `Sampler`
+//! directive of its sampler column), timed as whole processes with `--nthreads`, the rows
+//! taken round-robin for several rounds and each row's fastest run kept, beside pbrt-v3's
+//! times and both renderers' relMSE against the row's reference image.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use crate::imageio::{self, Image};
+use crate::imgdiff;
+
+/// The fewest samples per pixel of a reference image (the manifest's are 256 or 1024).
+const MIN_REFERENCE_SPP: u32 = 256;
+
+/// One row of a MANIFEST.tsv, its paths resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// pbrt-v3's image: relative to the manifest's directory after its first component.
+    pub image: PathBuf,
+    /// The scene, relative to the root given.
+    pub scene: PathBuf,
+    /// The `Sampler` directive pbrt-v3 used instead of the scene's, if any.
+    pub sampler: Option<String>,
+    pub spp: u32,
+    pub wall_s: f64,
+    pub user_s: f64,
+    pub rays: u64,
+}
+
+impl Row {
+    /// The image's name without its directory and extension (`a_point_shadow_16`).
+    #[must_use]
+    pub fn name(&self) -> String {
+        stem(&self.image)
+    }
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// The scene family of an image name: without its `_<spp>` or `_default` suffix.
+fn family(name: &str) -> &str {
+    match name.rsplit_once('_') {
+        Some((base, n))
+            if n == "default" || (!n.is_empty() && n.bytes().all(|c| c.is_ascii_digit())) =>
+        {
+            base
+        }
+        _ => name,
+    }
+}
+
+/// Reads a MANIFEST.tsv (`image scene sampler spp wall_s user_s maxrss camera_rays
+/// shadow_rays`, `#` comments and the header line skipped), resolving images against the
+/// manifest's directory (dropping their first component, `refs/`) and scenes against `root`.
+///
+/// # Errors
+/// A message naming the file and line when the manifest cannot be read or a row is malformed.
+pub fn read(manifest: &Path, root: &Path) -> Result<Vec<Row>, String> {
+    let text =
+        std::fs::read_to_string(manifest).map_err(|e| format!("{}: {e}", manifest.display()))?;
+    let dir = manifest.parent().unwrap_or(Path::new("."));
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.is_empty() || line.starts_with('#') || line.starts_with("image\t") {
+            continue;
+        }
+        let bad = |what: &str| format!("{}:{}: {what}", manifest.display(), i + 1);
+        let f: Vec<&str> = line.split('\t').collect();
+        if f.len() < 9 {
+            return Err(bad("expected 9 tab-separated fields"));
+        }
+        let number = |k: usize| f[k].parse::<f64>().ok().filter(|v| v.is_finite());
+        let (Ok(spp), Some(wall_s), Some(user_s)) = (f[3].parse::<u32>(), number(4), number(5))
+        else {
+            return Err(bad("spp, wall_s or user_s is not a number"));
+        };
+        rows.push(Row {
+            image: dir.join(f[0].split_once('/').map_or(f[0], |(_, rest)| rest)),
+            scene: root.join(f[1]),
+            sampler: (f[2] != "as in scene").then(|| f[2].to_string()),
+            spp,
+            wall_s,
+            user_s,
+            rays: f[7].parse::<u64>().unwrap_or(0) + f[8].parse::<u64>().unwrap_or(0),
+        });
+    }
+    Ok(rows)
+}
+
+/// The reference image for `row`: the most-sampled image, at [`MIN_REFERENCE_SPP`] or more,
+/// of the row's scene family in `rows`; failing one, of the family named by the name cut at
+/// its last `-`, and so on (`a_point_shadow-halton-gaussian_16` -> `a_point_shadow_1024`).
+#[must_use]
+pub fn reference_for<'a>(row: &Row, rows: &'a [Row]) -> Option<&'a Row> {
+    let name = row.name();
+    let mut want = family(&name);
+    loop {
+        let best = rows
+            .iter()
+            .filter(|r| r.spp >= MIN_REFERENCE_SPP && family(&r.name()) == want)
+            .max_by_key(|r| r.spp);
+        if best.is_some() {
+            return best;
+        }
+        want = want.rsplit_once('-')?.0;
+    }
+}
+
+/// One row measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measured {
+    pub row: Row,
+    /// The fastest run's wall and user time (user time `NaN` where it is not measured).
+    pub wall_s: f64,
+    pub user_s: f64,
+    /// pbrt-rs's and pbrt-v3's relMSE against the reference; pbrt-v3's is `None` for the
+    /// reference itself.
+    pub rel_mse: f64,
+    pub v3_rel_mse: Option<f64>,
+    pub reference: String,
+}
+
+/// What a run of `pbrt-rs` for a row takes: the row's sampler or sample count.
+fn render_args(row: &Row, nthreads: usize, seed: u64, out: &Path) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = vec![
+        "--quiet".into(),
+        "--nthreads".into(),
+        nthreads.to_string().into(),
+        "--seed".into(),
+        seed.to_string().into(),
+    ];
+    match &row.sampler {
+        Some(directive) => args.extend(["--sampler".into(), directive.into()]),
+        None => args.extend(["--spp".into(), row.spp.to_string().into()]),
+    }
+    args.extend([row.scene.clone().into_os_string(), "-o".into(), out.into()]);
+    args
+}
+
+/// How [`run`] renders the rows.
+#[derive(Clone, Copy, Debug)]
+pub struct Settings<'a> {
+    /// The `pbrt-rs` binary.
+    pub exe: &'a Path,
+    /// Rounds over all rows; each row's fastest run is kept.
+    pub rounds: u32,
+    pub nthreads: usize,
+    pub seed: u64,
+    /// Where the images go.
+    pub scratch: &'a Path,
+}
+
+/// Renders each of `rows` (references looked up in `all`, the whole manifest) as `settings`
+/// say, round-robin, keeping each row's fastest run, and measures the images against their
+/// references. `progress` is told of every run.
+///
+/// # Errors
+/// A message if a reference cannot be found or read, or a render fails.
+pub fn run(
+    rows: &[Row],
+    all: &[Row],
+    settings: &Settings,
+    progress: &mut dyn FnMut(u32, &Row, f64),
+) -> Result<Vec<Measured>, String> {
+    let read_image = |p: &Path| imageio::read_image(p).map_err(|e| format!("{}: {e}", p.display()));
+    let out_path = |row: &Row| settings.scratch.join(format!("{}.exr", row.name()));
+    let mut best = vec![(f64::INFINITY, f64::NAN); rows.len()];
+    for round in 0..settings.rounds.max(1) {
+        for (row, best) in rows.iter().zip(&mut best) {
+            let user0 = super::children_user_seconds();
+            let start = Instant::now();
+            let status = Command::new(settings.exe)
+                .args(render_args(
+                    row,
+                    settings.nthreads,
+                    settings.seed,
+                    &out_path(row),
+                ))
+                .status()
+                .map_err(|e| format!("{}: {e}", settings.exe.display()))?;
+            let wall_s = start.elapsed().as_secs_f64();
+            let user_s = super::children_user_seconds() - user0;
+            if !status.success() {
+                return Err(format!(
+                    "rendering {} failed ({status})",
+                    row.scene.display()
+                ));
+            }
+            progress(round, row, wall_s);
+            if wall_s < best.0 {
+                *best = (wall_s, user_s);
+            }
+        }
+    }
+    let mut references: Vec<(PathBuf, Image)> = Vec::new();
+    let mut out = Vec::new();
+    for (row, (wall_s, user_s)) in rows.iter().zip(best) {
+        let reference = reference_for(row, all)
+            .ok_or_else(|| format!("no reference image for {}", row.name()))?;
+        if !references.iter().any(|(p, _)| *p == reference.image) {
+            let image = read_image(&reference.image)?;
+            references.push((reference.image.clone(), image));
+        }
+        let ref_image = &references
+            .iter()
+            .find(|(p, _)| *p == reference.image)
+            .expect("just added")
+            .1;
+        let rel_mse = imgdiff::diff(&read_image(&out_path(row))?, ref_image)?.rel_mse;
+        let v3_rel_mse = if reference.image == row.image {
+            None
+        } else {
+            Some(imgdiff::diff(&read_image(&row.image)?, ref_image)?.rel_mse)
+        };
+        out.push(Measured {
+            row: row.clone(),
+            wall_s,
+            user_s,
+            rel_mse,
+            v3_rel_mse,
+            reference: reference.name(),
+        });
+    }
+    Ok(out)
+}
+
+/// The measured rows as a markdown table, with the median wall ratio and the rows at or
+/// below 0.5x over the rows where pbrt-v3 took at least `min_wall_s`.
+#[must_use]
+pub fn table(measured: &[Measured], min_wall_s: f64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| image | spp | pbrt-rs wall / user s | pbrt-v3 wall / user s | wall ratio | user ratio | pbrt-rs relMSE | pbrt-v3 relMSE | reference |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for m in measured {
+        let r = &m.row;
+        let v3 = m
+            .v3_rel_mse
+            .map_or_else(|| "(the reference)".to_string(), |e| format!("{e:.4e}"));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} / {:.2} | {} / {} | {:.2} | {:.2} | {:.4e} | {v3} | {} |",
+            r.name(),
+            r.spp,
+            m.wall_s,
+            m.user_s,
+            r.wall_s,
+            r.user_s,
+            m.wall_s / r.wall_s,
+            m.user_s / r.user_s,
+            m.rel_mse,
+            m.reference,
+        );
+    }
+    let mut ratios: Vec<f64> = measured
+        .iter()
+        .filter(|m| m.row.wall_s >= min_wall_s)
+        .map(|m| m.wall_s / m.row.wall_s)
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    if !ratios.is_empty() {
+        let n = ratios.len();
+        let median = if n % 2 == 1 {
+            ratios[n / 2]
+        } else {
+            0.5 * (ratios[n / 2 - 1] + ratios[n / 2])
+        };
+        let at_half = ratios.iter().filter(|&&r| r <= 0.5).count();
+        let _ = writeln!(
+            s,
+            "\n{n} rows where pbrt-v3 took at least {min_wall_s} s: median wall ratio {median:.3}, {at_half} at or below 0.5"
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(image: &str, spp: u32) -> Row {
+        Row {
+            image: PathBuf::from(image),
+            scene: PathBuf::new(),
+            sampler: None,
+            spp,
+            wall_s: 1.0,
+            user_s: 2.0,
+            rays: 0,
+        }
+    }
+
+    #[test]
+    fn family_drops_the_sample_count() {
+        assert_eq!(family("a_point_shadow_16"), "a_point_shadow");
+        assert_eq!(
+            family("bitterli-cornell-box_default"),
+            "bitterli-cornell-box"
+        );
+        assert_eq!(family("dragon-mirror"), "dragon-mirror");
+        assert_eq!(family("x_"), "x_");
+    }
+
+    #[test]
+    fn references_are_the_most_sampled_image_of_the_family() {
+        let rows = [
+            row("s/a_point_shadow_1.exr", 1),
+            row("s/a_point_shadow_1024.exr", 1024),
+            row("s/a_point_shadow-halton-gaussian_16.exr", 16),
+            row("s/cpbrt-dragon_default.exr", 16),
+            row("s/cpbrt-dragon_256.exr", 256),
+            row("s/lonely_4.exr", 4),
+            row("s/lonely_64.exr", 64),
+        ];
+        let name = |r: Option<&Row>| r.map(Row::name);
+        assert_eq!(
+            name(reference_for(&rows[0], &rows)),
+            Some("a_point_shadow_1024".into())
+        );
+        assert_eq!(
+            name(reference_for(&rows[1], &rows)),
+            Some("a_point_shadow_1024".into())
+        );
+        // A sampler variant has no reference of its own: its base scene's
+        assert_eq!(
+            name(reference_for(&rows[2], &rows)),
+            Some("a_point_shadow_1024".into())
+        );
+        assert_eq!(
+            name(reference_for(&rows[3], &rows)),
+            Some("cpbrt-dragon_256".into())
+        );
+        // 64 samples are not a reference
+        assert_eq!(reference_for(&rows[5], &rows), None);
+    }
+
+    #[test]
+    fn a_row_renders_with_its_sampler_or_its_count() {
+        let mut r = row("s/x_16.exr", 16);
+        r.scene = PathBuf::from("scenes/x.pbrt");
+        let args = |r: &Row| -> Vec<String> {
+            render_args(r, 2, 0, Path::new("o.exr"))
+                .iter()
+                .map(|a| a.to_string_lossy().into_owned())
+                .collect()
+        };
+        let plain = args(&r);
+        assert!(plain.windows(2).any(|w| w == ["--spp", "16"]), "{plain:?}");
+        r.sampler = Some("Sampler \"halton\" \"integer pixelsamples\" [16]".into());
+        let halton = args(&r);
+        assert!(
+            halton
+                .windows(2)
+                .any(|w| w[0] == "--sampler" && w[1].starts_with("Sampler \"halton\"")),
+            "{halton:?}"
+        );
+        assert!(!halton.iter().any(|a| a == "--spp"), "{halton:?}");
+        assert_eq!(
+            &halton[halton.len() - 3..],
+            ["scenes/x.pbrt", "-o", "o.exr"]
+        );
+    }
+
+    #[test]
+    fn the_table_has_a_row_each_and_the_median_over_the_long_rows() {
+        let m = |image: &str, v3_wall: f64, wall: f64| Measured {
+            row: Row {
+                wall_s: v3_wall,
+                ..row(image, 4)
+            },
+            wall_s: wall,
+            user_s: wall * 2.0,
+            rel_mse: 1e-3,
+            v3_rel_mse: Some(2e-3),
+            reference: "r_1024".into(),
+        };
+        let t = table(
+            &[
+                m("s/a_4.exr", 1.0, 0.4),
+                m("s/b_4.exr", 1.0, 0.6),
+                m("s/c_4.exr", 0.1, 0.09),
+            ],
+            0.2,
+        );
+        assert_eq!(
+            t.lines()
+                .filter(|l| l.starts_with("| ")
+                    && !l.starts_with("| image")
+                    && !l.starts_with("| ---"))
+                .count(),
+            3,
+            "{t}"
+        );
+        assert!(t.contains("2 rows where pbrt-v3 took at least 0.2 s: median wall ratio 0.500, 1 at or below 0.5"), "{t}");
+    }
+}
