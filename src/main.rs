@@ -318,6 +318,11 @@ fn bench_main(cli: BenchCli) -> ExitCode {
         }
         Ok(())
     })();
+    exit_status(result)
+}
+
+/// A bench command's outcome as the process's exit status, its error printed.
+fn exit_status(result: Result<(), String>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -362,13 +367,7 @@ fn bench_manifest_main(cli: BenchManifestCli) -> ExitCode {
         }
         Ok(())
     })();
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    exit_status(result)
 }
 
 fn bench_switches_main(cli: BenchSwitchesCli) -> ExitCode {

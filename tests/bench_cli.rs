@@ -119,21 +119,31 @@ fn equal_time_renders_more_samples_in_pbrt_v3s_time() {
     );
 }
 
-#[test]
-fn equal_time_needs_a_manifest() {
-    let dir = scratch();
-    let scene = dir.join("needs_manifest.pbrt");
+/// `pbrt-rs bench SCENE --ref SCENE ARGS` fails before anything is read as an image, with
+/// `expect` in its message.
+fn bench_refuses(name: &str, args: &[&str], expect: &str) {
+    let scene = scratch().join(format!("{name}.pbrt"));
     std::fs::write(&scene, SCENE).unwrap();
-    let o = run(&[
+    let mut a: Vec<&std::ffi::OsStr> = vec![
         "bench".as_ref(),
         scene.as_os_str(),
         "--ref".as_ref(),
         scene.as_os_str(),
-        "--equal-time".as_ref(),
-    ]);
+    ];
+    a.extend(args.iter().map(std::ffi::OsStr::new));
+    let o = run(&a);
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("--equal-time needs --manifest"), "{stderr}");
+    assert!(stderr.contains(expect), "{stderr}");
+}
+
+#[test]
+fn equal_time_needs_a_manifest() {
+    bench_refuses(
+        "needs_manifest",
+        &["--equal-time"],
+        "--equal-time needs --manifest",
+    );
 }
 
 #[test]
@@ -190,20 +200,7 @@ fn more_runs_keep_the_same_images() {
 
 #[test]
 fn runs_must_be_at_least_one() {
-    let dir = scratch();
-    let scene = dir.join("zero_runs.pbrt");
-    std::fs::write(&scene, SCENE).unwrap();
-    let o = run(&[
-        "bench".as_ref(),
-        scene.as_os_str(),
-        "--ref".as_ref(),
-        scene.as_os_str(),
-        "--runs".as_ref(),
-        "0".as_ref(),
-    ]);
-    assert!(!o.status.success());
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("--runs"), "{stderr}");
+    bench_refuses("zero_runs", &["--runs", "0"], "--runs");
 }
 
 /// A manifest of three rows of one scene: 4 spp as in the scene, the 256-spp reference, and a
