@@ -295,14 +295,7 @@ fn load(scene: &Path, options: Options) -> Result<crate::scene::RenderSetup, Str
 
 /// The scene's name without a trailing `_<spp>` (`a_point_shadow_16` -> `a_point_shadow`).
 fn base_name(path: &str) -> String {
-    let stem = Path::new(path)
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    match stem.rsplit_once('_') {
-        Some((base, n)) if n.chars().all(|c| c.is_ascii_digit()) => base.to_string(),
-        _ => stem,
-    }
+    manifest::family(&manifest::stem(Path::new(path))).to_string()
 }
 
 /// pbrt-v3's points for `scene` from a MANIFEST.tsv (image paths relative to the manifest's
@@ -310,36 +303,21 @@ fn base_name(path: &str) -> String {
 /// image against `reference`.
 ///
 /// # Errors
-/// A message if the manifest cannot be read.
+/// A message if the manifest cannot be read or has a malformed row.
 pub fn pbrt_v3_points(
     manifest: &Path,
     scene: &Path,
     reference: &Image,
 ) -> Result<Vec<BenchPoint>, String> {
-    let text =
-        std::fs::read_to_string(manifest).map_err(|e| format!("{}: {e}", manifest.display()))?;
-    let dir = manifest.parent().unwrap_or(Path::new("."));
     let want = base_name(&scene.to_string_lossy());
     let mut out = Vec::new();
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("image\t"))
-    {
-        let f: Vec<&str> = line.split('\t').collect();
-        if f.len() < 9 || base_name(f[1]) != want {
+    for row in manifest::read(manifest, Path::new(""))? {
+        if base_name(&row.scene.to_string_lossy()) != want {
             continue;
         }
-        let image_path = dir.join(f[0].split_once('/').map_or(f[0], |(_, rest)| rest));
-        let Ok(image) = imageio::read_image(&image_path) else {
+        let Ok(image) = imageio::read_image(&row.image) else {
             continue;
         };
-        let (Ok(spp), Ok(wall_s)) = (f[3].parse::<u32>(), f[4].parse::<f64>()) else {
-            continue;
-        };
-        if !(wall_s.is_finite() && wall_s > 0.0) {
-            continue;
-        }
-        let rays = f[7].parse::<u64>().unwrap_or(0) + f[8].parse::<u64>().unwrap_or(0);
         let Ok(d) = imgdiff::diff(&image, reference) else {
             continue;
         };
@@ -348,9 +326,9 @@ pub fn pbrt_v3_points(
         }
         out.push(BenchPoint {
             who: "pbrt-v3".into(),
-            spp,
-            wall_s,
-            rays,
+            spp: row.spp,
+            wall_s: row.wall_s,
+            rays: row.rays,
             rel_mse: d.rel_mse,
         });
     }

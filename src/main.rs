@@ -332,6 +332,23 @@ fn exit_status(result: Result<(), String>) -> ExitCode {
     }
 }
 
+/// A directory of temporary files, removed with what is in it when dropped (on an early
+/// return or a panic too).
+struct ScratchDir(PathBuf);
+
+impl ScratchDir {
+    fn new(path: PathBuf) -> Result<ScratchDir, String> {
+        std::fs::create_dir_all(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(ScratchDir(path))
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 fn bench_manifest_main(cli: BenchManifestCli) -> ExitCode {
     use bench::manifest;
     let result = (|| -> Result<(), String> {
@@ -347,23 +364,22 @@ fn bench_manifest_main(cli: BenchManifestCli) -> ExitCode {
         }
         let exe =
             std::env::current_exe().map_err(|e| format!("cannot find pbrt-rs itself: {e}"))?;
-        let scratch =
-            std::env::temp_dir().join(format!("pbrt-rs-bench-manifest-{}", std::process::id()));
-        std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
+        let scratch = ScratchDir::new(
+            std::env::temp_dir().join(format!("pbrt-rs-bench-manifest-{}", std::process::id())),
+        )?;
         let settings = manifest::Settings {
             exe: &exe,
             rounds: cli.rounds,
             nthreads: cli.nthreads.max(1),
             seed: cli.seed,
-            scratch: &scratch,
+            scratch: &scratch.0,
         };
         let measured = manifest::run(&rows, &all, &settings, &mut |round, row, wall_s| {
             eprintln!("round {} {} {wall_s:.3} s", round + 1, row.name());
-        });
-        let _ = std::fs::remove_dir_all(&scratch);
-        let text = manifest::table(&measured?, cli.min_wall);
-        if write_stdout(&text) != ExitCode::SUCCESS {
-            return Err("cannot write the table to standard output".into());
+        })?;
+        // write_stdout reports its own failure
+        if write_stdout(&manifest::table(&measured, cli.min_wall)) != ExitCode::SUCCESS {
+            return Err("the table was not written".into());
         }
         Ok(())
     })();

@@ -153,7 +153,10 @@ fn equal_time_refuses_a_manifest_without_usable_points() {
     let o = bench_equal_time(&scene, &reference, &manifest);
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("has no pbrt-v3 point"), "{stderr}");
+    assert!(
+        stderr.contains("nopoints_MANIFEST.tsv:2: spp, wall_s or user_s is not a positive number"),
+        "{stderr}"
+    );
 }
 
 /// The `pbrt-rs` rows of `bench`'s first table: (spp, relMSE) each.
@@ -272,8 +275,9 @@ fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
             assert_eq!(r[7], "(the reference)", "{stdout}");
             assert_eq!(r[6].parse::<f64>().unwrap(), 0.0, "{stdout}");
         } else {
-            // The same render as the stand-in pbrt-v3 image: the same error, so the Halton
-            // row was rendered with its own sampler, not the scene's stratified one
+            // The same render as the stand-in pbrt-v3 image, which was made the same way
+            // (for the Halton row with --sampler, which renders what the directive in the
+            // scene would: a_sampler_override_renders_as_the_directive_in_the_scene_would)
             assert_eq!(r[6], r[7], "{stdout}");
             assert!(r[6].parse::<f64>().unwrap() > 0.0, "{stdout}");
         }
@@ -290,6 +294,7 @@ fn a_sampler_override_must_be_a_sampler_directive() {
     let scene = dir.join("override.pbrt");
     std::fs::write(&scene, SCENE).unwrap();
     let out = dir.join("override.exr");
+    let _ = std::fs::remove_file(&out);
     for (text, expect) in [
         (
             "Film \"image\"",
@@ -312,4 +317,44 @@ fn a_sampler_override_must_be_a_sampler_directive() {
         assert!(stderr.contains(expect), "{text}: {stderr}");
     }
     assert!(!out.exists());
+}
+
+#[test]
+fn a_sampler_override_renders_as_the_directive_in_the_scene_would() {
+    // The same pixels as the scene with that Sampler line written in, others than the
+    // scene's own sampler at the same count, and --spp still on top
+    let dir = scratch().join("override_pixels");
+    std::fs::create_dir_all(&dir).unwrap();
+    let halton = "Sampler \"halton\" \"integer pixelsamples\" [8]";
+    let scene = dir.join("stratified.pbrt");
+    std::fs::write(&scene, SCENE).unwrap();
+    let written = dir.join("halton.pbrt");
+    std::fs::write(
+        &written,
+        SCENE.replace(
+            "Sampler \"stratified\" \"integer xsamples\" [2] \"integer ysamples\" [2]",
+            halton,
+        ),
+    )
+    .unwrap();
+    let image = |name: &str, args: &[&str], scene: &Path| {
+        let out = dir.join(format!("{name}.exr"));
+        let mut a: Vec<&std::ffi::OsStr> = vec!["--quiet".as_ref()];
+        a.extend(args.iter().map(std::ffi::OsStr::new));
+        a.extend([scene.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+        let o = run(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        pbrt_rs::imageio::read_image(&out).unwrap().pixels
+    };
+    let overridden = image("overridden", &["--sampler", halton], &scene);
+    assert_eq!(overridden, image("written", &[], &written));
+    assert_ne!(overridden, image("stratified", &["--spp", "8"], &scene));
+    assert_eq!(
+        image(
+            "overridden_spp",
+            &["--sampler", halton, "--spp", "4"],
+            &scene
+        ),
+        image("written_spp", &["--spp", "4"], &written)
+    );
 }

@@ -4,6 +4,7 @@
 //! taken round-robin for several rounds and each row's fastest run kept, beside pbrt-v3's
 //! times and both renderers' relMSE against the row's reference image.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -23,6 +24,8 @@ pub struct Row {
     pub scene: PathBuf,
     /// The `Sampler` directive pbrt-v3 used instead of the scene's, if any.
     pub sampler: Option<String>,
+    /// pbrt-v3's samples per pixel, wall and user time (seconds; user time of both threads)
+    /// and camera plus shadow rays.
     pub spp: u32,
     pub wall_s: f64,
     pub user_s: f64,
@@ -37,14 +40,18 @@ impl Row {
     }
 }
 
-fn stem(p: &Path) -> String {
+/// A path's file name without its extension.
+#[must_use]
+pub fn stem(p: &Path) -> String {
     p.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default()
 }
 
-/// The scene family of an image name: without its `_<spp>` or `_default` suffix.
-fn family(name: &str) -> &str {
+/// The scene family of a scene or image name: without its `_<spp>` or `_default` suffix
+/// (`a_point_shadow_16` -> `a_point_shadow`).
+#[must_use]
+pub fn family(name: &str) -> &str {
     match name.rsplit_once('_') {
         Some((base, n))
             if n == "default" || (!n.is_empty() && n.bytes().all(|c| c.is_ascii_digit())) =>
@@ -75,11 +82,20 @@ pub fn read(manifest: &Path, root: &Path) -> Result<Vec<Row>, String> {
         if f.len() < 9 {
             return Err(bad("expected 9 tab-separated fields"));
         }
-        let number = |k: usize| f[k].parse::<f64>().ok().filter(|v| v.is_finite());
-        let (Ok(spp), Some(wall_s), Some(user_s)) = (f[3].parse::<u32>(), number(4), number(5))
-        else {
-            return Err(bad("spp, wall_s or user_s is not a number"));
+        let seconds = |k: usize| {
+            f[k].parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && *v > 0.0)
         };
+        let (Ok(spp), Some(wall_s), Some(user_s)) = (f[3].parse::<u32>(), seconds(4), seconds(5))
+        else {
+            return Err(bad("spp, wall_s or user_s is not a positive number"));
+        };
+        if f[2].trim().is_empty() {
+            return Err(bad(
+                "the sampler column is empty (\"as in scene\" or a Sampler directive)",
+            ));
+        }
         rows.push(Row {
             image: dir.join(f[0].split_once('/').map_or(f[0], |(_, rest)| rest)),
             scene: root.join(f[1]),
@@ -169,10 +185,33 @@ pub fn run(
     progress: &mut dyn FnMut(u32, &Row, f64),
 ) -> Result<Vec<Measured>, String> {
     let read_image = |p: &Path| imageio::read_image(p).map_err(|e| format!("{}: {e}", p.display()));
-    let out_path = |row: &Row| settings.scratch.join(format!("{}.exr", row.name()));
+    // Everything a row needs besides its render is checked before the first render, so that
+    // a bad row does not end a long run at its end
+    let mut references: HashMap<PathBuf, Image> = HashMap::new();
+    let mut checked = Vec::new();
+    for row in rows {
+        let reference = reference_for(row, all)
+            .ok_or_else(|| format!("no reference image (256 spp or more) for {}", row.name()))?;
+        if !row.scene.is_file() {
+            return Err(format!("{}: no such scene file", row.scene.display()));
+        }
+        if !references.contains_key(&reference.image) {
+            let image = read_image(&reference.image)?;
+            references.insert(reference.image.clone(), image);
+        }
+        let v3_rel_mse = if reference.image == row.image {
+            None
+        } else {
+            let image = read_image(&row.image)?;
+            Some(imgdiff::diff(&image, &references[&reference.image])?.rel_mse)
+        };
+        checked.push((reference, v3_rel_mse));
+    }
+    // Named by row, so rows whose images share a name keep apart
+    let out_path = |i: usize, row: &Row| settings.scratch.join(format!("{i}-{}.exr", row.name()));
     let mut best = vec![(f64::INFINITY, f64::NAN); rows.len()];
-    for round in 0..settings.rounds.max(1) {
-        for (row, best) in rows.iter().zip(&mut best) {
+    for round in 0..settings.rounds {
+        for (i, (row, best)) in rows.iter().zip(&mut best).enumerate() {
             let user0 = super::children_user_seconds();
             let start = Instant::now();
             let status = Command::new(settings.exe)
@@ -180,7 +219,7 @@ pub fn run(
                     row,
                     settings.nthreads,
                     settings.seed,
-                    &out_path(row),
+                    &out_path(i, row),
                 ))
                 .status()
                 .map_err(|e| format!("{}: {e}", settings.exe.display()))?;
@@ -198,26 +237,12 @@ pub fn run(
             }
         }
     }
-    let mut references: Vec<(PathBuf, Image)> = Vec::new();
     let mut out = Vec::new();
-    for (row, (wall_s, user_s)) in rows.iter().zip(best) {
-        let reference = reference_for(row, all)
-            .ok_or_else(|| format!("no reference image for {}", row.name()))?;
-        if !references.iter().any(|(p, _)| *p == reference.image) {
-            let image = read_image(&reference.image)?;
-            references.push((reference.image.clone(), image));
-        }
-        let ref_image = &references
-            .iter()
-            .find(|(p, _)| *p == reference.image)
-            .expect("just added")
-            .1;
-        let rel_mse = imgdiff::diff(&read_image(&out_path(row))?, ref_image)?.rel_mse;
-        let v3_rel_mse = if reference.image == row.image {
-            None
-        } else {
-            Some(imgdiff::diff(&read_image(&row.image)?, ref_image)?.rel_mse)
-        };
+    for (i, ((row, (wall_s, user_s)), (reference, v3_rel_mse))) in
+        rows.iter().zip(best).zip(checked).enumerate()
+    {
+        let image = read_image(&out_path(i, row))?;
+        let rel_mse = imgdiff::diff(&image, &references[&reference.image])?.rel_mse;
         out.push(Measured {
             row: row.clone(),
             wall_s,
@@ -295,6 +320,55 @@ mod tests {
             user_s: 2.0,
             rays: 0,
         }
+    }
+
+    #[test]
+    fn the_manifest_is_read_with_its_paths_resolved() {
+        let dir =
+            std::env::temp_dir().join(format!("pbrt-rs-manifest-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("MANIFEST.tsv");
+        let header = "# comment\nimage\tscene\tsampler\tspp\twall_s\tuser_s\tmaxrss_MiB\tcamera_rays\tshadow_rays\n";
+        let halton = "Sampler \"halton\" \"integer pixelsamples\" [1024]";
+        std::fs::write(
+            &path,
+            format!(
+                "{header}refs/s/a_4.exr\tscenes/s/a_4.pbrt\tas in scene\t4\t0.5\t0.9\t10\t100\t20\n\
+                 refs/r/b_1024.exr\tscenes/r/b.pbrt\t{halton}\t1024\t9\t17\t10\t1\t2\n"
+            ),
+        )
+        .unwrap();
+        let rows = read(&path, Path::new("/root")).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].image, dir.join("s/a_4.exr"));
+        assert_eq!(rows[0].scene, Path::new("/root/scenes/s/a_4.pbrt"));
+        assert_eq!(rows[0].sampler, None);
+        assert_eq!(
+            (rows[0].spp, rows[0].wall_s, rows[0].user_s, rows[0].rays),
+            (4, 0.5, 0.9, 120)
+        );
+        assert_eq!(rows[1].sampler.as_deref(), Some(halton));
+        // Malformed rows are errors naming the line
+        for (bad, what) in [
+            ("refs/a.exr\tscenes/a.pbrt\tas in scene\t4\n", "expected 9"),
+            (
+                "refs/a.exr\tscenes/a.pbrt\tas in scene\tfour\t1\t1\t1\t1\t1\n",
+                "not a positive number",
+            ),
+            (
+                "refs/a.exr\tscenes/a.pbrt\tas in scene\t4\t0\t1\t1\t1\t1\n",
+                "not a positive number",
+            ),
+            (
+                "refs/a.exr\tscenes/a.pbrt\t\t4\t1\t1\t1\t1\t1\n",
+                "sampler column is empty",
+            ),
+        ] {
+            std::fs::write(&path, format!("{header}{bad}")).unwrap();
+            let e = read(&path, Path::new(".")).unwrap_err();
+            assert!(e.contains("MANIFEST.tsv:3:") && e.contains(what), "{e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
