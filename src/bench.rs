@@ -64,19 +64,23 @@ fn render_point(
     seed: u64,
     runs: u32,
 ) -> Result<BenchPoint, String> {
-    let mut best: Option<(f64, u64, u64, Image)> = None;
-    for _ in 0..runs.max(1) {
+    let render = || -> Result<(f64, u64, u64, Image), String> {
         let start = Instant::now();
         let mut setup = load(scene, bench_options(spp, seed))?;
         let taken = setup.sampler.samples_per_pixel();
         let stats = integrator::render(&mut setup, &Progress::default());
         let image = setup.film.image();
-        let wall_s = start.elapsed().as_secs_f64();
-        if best.as_ref().is_none_or(|b| wall_s < b.0) {
-            best = Some((wall_s, taken, stats.total_rays(), image));
-        }
+        Ok((
+            start.elapsed().as_secs_f64(),
+            taken,
+            stats.total_rays(),
+            image,
+        ))
+    };
+    let (mut wall_s, taken, rays, image) = render()?;
+    for _ in 1..runs {
+        wall_s = wall_s.min(render()?.0);
     }
-    let (wall_s, taken, rays, image) = best.expect("at least one run");
     let rel_mse = imgdiff::diff(&image, reference)?.rel_mse;
     Ok(BenchPoint {
         who: "pbrt-rs".into(),

@@ -14,9 +14,10 @@ impl SceneBuilder {
         if !self.world_ended {
             self.warn(&unknown, "scene has no WorldEnd; rendering what was read");
         }
-        if let Some(text) = self.options.sampler.clone() {
-            let replacement = self.sampler_override(&text);
-            self.sampler = replacement.or(self.sampler.take());
+        if let Some(text) = self.options.sampler.take() {
+            if let Some(replacement) = self.sampler_override(&text) {
+                self.sampler = Some(replacement);
+            }
         }
         if self.error_count() > 0 {
             return Err(self.diagnostics);

@@ -164,7 +164,7 @@ fn render_args(row: &Row, nthreads: usize, seed: u64, out: &Path) -> Vec<std::ff
 pub struct Settings<'a> {
     /// The `pbrt-rs` binary.
     pub exe: &'a Path,
-    /// Rounds over all rows; each row's fastest run is kept.
+    /// Rounds over all rows (at least one); each row's fastest run is kept.
     pub rounds: u32,
     pub nthreads: usize,
     pub seed: u64,
@@ -210,7 +210,7 @@ pub fn run(
     // Named by row, so rows whose images share a name keep apart
     let out_path = |i: usize, row: &Row| settings.scratch.join(format!("{i}-{}.exr", row.name()));
     let mut best = vec![(f64::INFINITY, f64::NAN); rows.len()];
-    for round in 0..settings.rounds {
+    for round in 0..settings.rounds.max(1) {
         for (i, (row, best)) in rows.iter().zip(&mut best).enumerate() {
             let user0 = super::children_user_seconds();
             let start = Instant::now();
