@@ -160,6 +160,72 @@ impl Camera {
         ray.time = self.shutter_open + sample.time * (self.shutter_close - self.shutter_open);
         (self.camera_to_world.ray(&ray), 1.0)
     }
+
+    /// [`Camera::generate_ray`]'s rays for `N` camera samples (their weights are all 1).
+    /// A perspective camera without a lens makes them in SIMD lanes, each lane the scalar
+    /// code's `f32` operations in its order, so the rays are the same bit for bit.
+    #[must_use]
+    pub fn generate_rays<const N: usize>(&self, samples: &[CameraSample; N]) -> [Ray; N] {
+        if self.projection != Projection::Perspective || self.lens_radius > 0.0 {
+            return samples.map(|s| self.generate_ray(&s).0);
+        }
+        // Raster to camera space: the matrix times (x, y, 0, 1), summed as glam sums it
+        let m = &self.raster_to_camera.m;
+        let (px, py) = (samples.map(|s| s.p_film.x), samples.map(|s| s.p_film.y));
+        let mut c = [[0.0f32; N]; 4];
+        for (i, c) in c.iter_mut().enumerate() {
+            for k in 0..N {
+                c[k] = m.x_axis[i] * px[k]
+                    + m.y_axis[i] * py[k]
+                    + m.z_axis[i] * 0.0
+                    + m.w_axis[i] * 1.0;
+            }
+        }
+        let [mut x, mut y, mut z, w] = c;
+        for k in 0..N {
+            if w[k] != 1.0 {
+                let inv = 1.0 / w[k];
+                (x[k], y[k], z[k]) = (x[k] * inv, y[k] * inv, z[k] * inv);
+            }
+        }
+        // The direction, normalized as `Vec3::normalize` does (times the reciprocal length)
+        for k in 0..N {
+            let inv = 1.0 / (x[k] * x[k] + y[k] * y[k] + z[k] * z[k]).sqrt();
+            (x[k], y[k], z[k]) = (x[k] * inv, y[k] * inv, z[k] * inv);
+        }
+        // Camera to world (`Transform::ray`): every ray starts at the camera's origin, whose
+        // world position and error bound are the same for all
+        let (o, o_error) = self.camera_to_world.point_with_error(Vec3::ZERO);
+        let m = &self.camera_to_world.m;
+        let mut d = [[0.0f32; N]; 3];
+        for (i, d) in d.iter_mut().enumerate() {
+            for k in 0..N {
+                d[k] = m.x_axis[i] * x[k] + m.y_axis[i] * y[k] + m.z_axis[i] * z[k];
+            }
+        }
+        let [dx, dy, dz] = d;
+        // The origin moves forward along the direction by its error bound
+        let (mut ox, mut oy, mut oz) = ([o.x; N], [o.y; N], [o.z; N]);
+        let mut t_max = [f32::INFINITY; N];
+        for k in 0..N {
+            let length_squared = dx[k] * dx[k] + dy[k] * dy[k] + dz[k] * dz[k];
+            if length_squared > 0.0 {
+                let dt =
+                    (dx[k].abs() * o_error.x + dy[k].abs() * o_error.y + dz[k].abs() * o_error.z)
+                        / length_squared;
+                (ox[k], oy[k], oz[k]) =
+                    (ox[k] + dx[k] * dt, oy[k] + dy[k] * dt, oz[k] + dz[k] * dt);
+                t_max[k] -= dt;
+            }
+        }
+        let time_span = self.shutter_close - self.shutter_open;
+        std::array::from_fn(|k| Ray {
+            o: Vec3::new(ox[k], oy[k], oz[k]),
+            d: Vec3::new(dx[k], dy[k], dz[k]),
+            t_max: t_max[k],
+            time: self.shutter_open + samples[k].time * time_span,
+        })
+    }
 }
 
 #[cfg(test)]
@@ -204,6 +270,56 @@ mod tests {
         // Right edge: tan = 2 (aspect 2).
         let (r, _) = cam.generate_ray(&sample(200.0, 50.0));
         assert!((r.d.x / r.d.z - 2.0).abs() < 1e-3, "{}", r.d);
+    }
+
+    /// The rays made in lanes are the scalar rays bit for bit, for cameras placed, turned and
+    /// scaled in the world, with a shutter interval and a screen window; cameras the lanes do
+    /// not handle (orthographic, thin lens) go through the scalar code.
+    #[test]
+    fn rays_made_together_are_the_rays_made_one_by_one() {
+        let mut rng = crate::rng::Rng::new();
+        let placements = [
+            Transform::IDENTITY,
+            Transform::look_at(Vec3::new(0.3, 1.0, -3.6), Vec3::new(0.0, 1.0, 0.0), Vec3::Y)
+                .unwrap(),
+            Transform::translate(Vec3::new(1e3, -2e4, 7.5))
+                * Transform::rotate(33.0, Vec3::new(1.0, 2.0, 3.0))
+                * Transform::scale(Vec3::new(1.0, 1.0, -1.0)),
+        ];
+        let mut cameras = 0;
+        for projection in [Projection::Perspective, Projection::Orthographic] {
+            for lens_radius in [0.0, 0.1] {
+                for (i, placement) in placements.iter().enumerate() {
+                    let mut p = params(projection, 19.5 + 20.0 * i as f32);
+                    p.lens_radius = lens_radius;
+                    p.focal_distance = 4.0;
+                    p.shutter_open = 0.25;
+                    p.shutter_close = 0.75;
+                    if i == 2 {
+                        p.screen_window = Some([-0.5, 1.5, -1.0, 0.25]);
+                    }
+                    let cam = Camera::new(&p, *placement, Vec2::new(640.0, 480.0));
+                    for _ in 0..64 {
+                        let samples: [CameraSample; 8] = std::array::from_fn(|_| CameraSample {
+                            p_film: Vec2::new(640.0 * rng.uniform_f32(), 480.0 * rng.uniform_f32()),
+                            p_lens: Vec2::new(rng.uniform_f32(), rng.uniform_f32()),
+                            time: rng.uniform_f32(),
+                        });
+                        let together = cam.generate_rays(&samples);
+                        for (s, r) in samples.iter().zip(together) {
+                            let one = cam.generate_ray(s).0;
+                            let bits = |r: Ray| {
+                                [r.o.to_array(), r.d.to_array(), [r.t_max, r.time, 0.0]]
+                                    .map(|v| v.map(f32::to_bits))
+                            };
+                            assert_eq!(bits(r), bits(one), "{projection:?} {lens_radius} {i}");
+                        }
+                    }
+                    cameras += 1;
+                }
+            }
+        }
+        assert_eq!(cameras, 12);
     }
 
     #[test]

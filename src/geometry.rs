@@ -503,6 +503,15 @@ impl Transform {
         (point, gamma(3) * Vec3A::from_vec4(abs_sum))
     }
 
+    /// Applies the transform to a point and returns a bound on the absolute rounding error
+    /// (pbrt-v3's `Transform::operator()(p, &pError)`).
+    #[must_use]
+    #[inline]
+    pub fn point_with_error(&self, p: Vec3) -> (Vec3, Vec3) {
+        let (p, error) = self.point_with_error_lanes(p);
+        (p.into(), error.into())
+    }
+
     /// Applies the transform to a point that already carries an error bound `p_error`.
     #[must_use]
     #[inline]

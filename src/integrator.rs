@@ -17,7 +17,7 @@ use crate::film::{Bounds2i, Film, FilmTile};
 use crate::geometry::Ray;
 use crate::interaction::SurfaceInteraction;
 use crate::lights::Light;
-use crate::samplers::Sampler;
+use crate::samplers::{CameraSample, Sampler};
 use crate::scene::RenderSetup;
 use crate::skip::{SceneNeeds, Skips};
 use crate::spectrum::{is_black, luminance, Spectrum};
@@ -33,6 +33,9 @@ const NON_SPECULAR_TRANSMISSION: BxdfType =
 /// Stack size render threads need for `api::MAX_DEPTH` recursive specular bounces (only the
 /// pages used are committed).
 pub const RENDER_STACK_BYTES: usize = 256 << 20;
+
+/// Camera samples whose rays are made together, in SIMD lanes.
+const CAMERA_BATCH: usize = 8;
 
 /// pbrt-v3's tile size.
 pub const TILE_SIZE: i32 = 16;
@@ -234,6 +237,8 @@ impl Whitted<'_> {
             return (film_tile, stats);
         }
         let pixel_bounds = setup.whitted.pixel_bounds;
+        let read_ahead = sampler.camera_samples_read_ahead();
+        let spp = sampler.samples_per_pixel();
         for y in bounds.min.y..bounds.max.y {
             for x in bounds.min.x..bounds.max.x {
                 // A cancelled render keeps the pixels finished so far
@@ -250,37 +255,92 @@ impl Whitted<'_> {
                 {
                     continue;
                 }
-                loop {
-                    let camera_sample = if setup.skips.samples {
-                        sampler.get_camera_sample_for(
+                if !read_ahead {
+                    loop {
+                        let camera_sample = self.camera_sample(&mut sampler, pixel);
+                        let (ray, weight) = setup.camera.generate_ray(&camera_sample);
+                        self.shade(
                             pixel,
-                            setup.needs.camera_time,
-                            setup.needs.camera_lens,
-                        )
-                    } else {
-                        sampler.get_camera_sample(pixel)
-                    };
-                    let (mut ray, weight) = setup.camera.generate_ray(&camera_sample);
-                    stats.camera_rays += 1;
-                    let mut l = Spectrum::ZERO;
-                    if weight > 0.0 {
-                        l = self.li(&mut ray, &mut sampler, 0, &mut stats);
+                            &camera_sample,
+                            ray,
+                            weight,
+                            &mut sampler,
+                            &mut film_tile,
+                            &mut stats,
+                        );
+                        if !sampler.start_next_sample() {
+                            break;
+                        }
                     }
-                    // Replace unusable radiance by black, as pbrt-v3's render loop does
-                    let y_lum = luminance(l);
-                    if l.is_nan() || y_lum < -1e-5 || y_lum.is_infinite() {
-                        stats.bad_samples += 1;
-                        stats.first_bad_pixel.get_or_insert(pixel);
-                        l = Spectrum::ZERO;
+                    continue;
+                }
+                // The pixel's samples in batches: the camera samples read ahead, their rays
+                // made together, then each sample shaded from its first dimension past them
+                let mut first = 0;
+                while first < spp {
+                    let n = (spp - first).min(CAMERA_BATCH as u64) as usize;
+                    let mut camera_samples = [CameraSample::default(); CAMERA_BATCH];
+                    for (k, camera_sample) in camera_samples[..n].iter_mut().enumerate() {
+                        sampler.set_sample_number(first + k as u64);
+                        *camera_sample = self.camera_sample(&mut sampler, pixel);
                     }
-                    film_tile.add_sample(camera_sample.p_film, l, weight);
-                    if !sampler.start_next_sample() {
-                        break;
+                    let rays = setup.camera.generate_rays(&camera_samples);
+                    for k in 0..n {
+                        sampler.set_sample_number(first + k as u64);
+                        sampler.skip_camera_sample();
+                        self.shade(
+                            pixel,
+                            &camera_samples[k],
+                            rays[k],
+                            1.0,
+                            &mut sampler,
+                            &mut film_tile,
+                            &mut stats,
+                        );
                     }
+                    first += n as u64;
                 }
             }
         }
         (film_tile, stats)
+    }
+
+    /// The next camera sample of `pixel`, leaving out what the camera does not read.
+    fn camera_sample(&self, sampler: &mut Sampler, pixel: IVec2) -> CameraSample {
+        let setup = self.setup;
+        if setup.skips.samples {
+            sampler.get_camera_sample_for(pixel, setup.needs.camera_time, setup.needs.camera_lens)
+        } else {
+            sampler.get_camera_sample(pixel)
+        }
+    }
+
+    /// Traces a camera ray and adds its radiance to the film, with the sampler at the
+    /// sample's first dimension past its camera sample.
+    #[allow(clippy::too_many_arguments)]
+    fn shade(
+        &self,
+        pixel: IVec2,
+        camera_sample: &CameraSample,
+        mut ray: Ray,
+        weight: f32,
+        sampler: &mut Sampler,
+        film_tile: &mut FilmTile,
+        stats: &mut RenderStats,
+    ) {
+        stats.camera_rays += 1;
+        let mut l = Spectrum::ZERO;
+        if weight > 0.0 {
+            l = self.li(&mut ray, sampler, 0, stats);
+        }
+        // Replace unusable radiance by black, as pbrt-v3's render loop does
+        let y_lum = luminance(l);
+        if l.is_nan() || y_lum < -1e-5 || y_lum.is_infinite() {
+            stats.bad_samples += 1;
+            stats.first_bad_pixel.get_or_insert(pixel);
+            l = Spectrum::ZERO;
+        }
+        film_tile.add_sample(camera_sample.p_film, l, weight);
     }
 
     /// Whitted's incident radiance along `ray`.

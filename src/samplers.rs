@@ -93,7 +93,7 @@ pub const MAX_MIN_DIST_DEFAULT_DIMENSIONS: u32 = 4;
 pub const PIXEL_SAMPLER_FALLBACK_Y_DRAWN_FIRST: bool = true;
 
 /// What a camera needs from a sampler for one ray.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CameraSample {
     /// Raster-space film position (pixel coordinates plus the in-pixel offset).
     pub p_film: Vec2,
@@ -485,6 +485,30 @@ impl Sampler {
             Sampler::ZeroTwo(s) => s.pixel.skip_2d(),
             Sampler::MaxMinDist(s) => s.pixel.skip_2d(),
         }
+    }
+
+    /// Whether the camera samples of a pixel's samples may all be read before any of them is
+    /// shaded: true when reading a camera sample never draws from a generator that later
+    /// dimensions draw from too, so every value read is the same in either order. The
+    /// random sampler draws everything from one generator; a pixel sampler draws from its
+    /// generator past its tables, which must then hold the camera's two 2D dimensions.
+    #[must_use]
+    pub fn camera_samples_read_ahead(&self) -> bool {
+        match self {
+            Sampler::Random(_) => false,
+            Sampler::Halton(_) | Sampler::Sobol(_) => true,
+            Sampler::Stratified(StratifiedSampler { pixel, .. })
+            | Sampler::ZeroTwo(ZeroTwoSampler { pixel, .. })
+            | Sampler::MaxMinDist(MaxMinDistSampler { pixel, .. }) => pixel.n_dimensions >= 2,
+        }
+    }
+
+    /// Consumes a camera sample's dimensions without reading them, as
+    /// [`Sampler::get_camera_sample`] would consume them.
+    pub fn skip_camera_sample(&mut self) {
+        self.skip_2d();
+        self.skip_1d();
+        self.skip_2d();
     }
 
     /// pbrt-v3 `GetCameraSample`: film position `p_raster + get_2d()`, then time `get_1d()`,
@@ -1171,6 +1195,62 @@ mod tests {
             }
         }
         out
+    }
+
+    /// [`pixel_values`] with the camera samples read ahead, `batch` samples at a time, as
+    /// the render loop reads them when [`Sampler::camera_samples_read_ahead`] allows.
+    fn pixel_values_read_ahead(s: &mut Sampler, p: IVec2, extra: usize, batch: u64) -> Vec<f32> {
+        let mut out = Vec::new();
+        s.start_pixel(p);
+        let spp = s.samples_per_pixel();
+        for first in (0..spp).step_by(batch as usize) {
+            let samples: Vec<u64> = (first..(first + batch).min(spp)).collect();
+            let camera: Vec<CameraSample> = samples
+                .iter()
+                .map(|&i| {
+                    s.set_sample_number(i);
+                    s.get_camera_sample(p)
+                })
+                .collect();
+            for (&i, cs) in samples.iter().zip(camera) {
+                s.set_sample_number(i);
+                s.skip_camera_sample();
+                let off = cs.p_film - p.as_vec2();
+                out.extend([off.x, off.y, cs.time, cs.p_lens.x, cs.p_lens.y]);
+                for _ in 0..extra {
+                    let u = s.get_2d();
+                    out.extend([u.x, u.y, s.get_1d()]);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn camera_samples_read_ahead_give_the_same_values() {
+        let (lo, hi) = (IVec2::ZERO, IVec2::new(16, 8));
+        let mut samplers = all_samplers(0);
+        samplers.extend(all_samplers(7));
+        // Pixel samplers with one table dimension draw the lens sample from their generator
+        samplers.push(Sampler::stratified(3, 3, true, 1, 0));
+        samplers.push(Sampler::zero_two(8, 1, 0).0);
+        samplers.push(Sampler::halton(9, lo, hi, true, 0).0);
+        for s in samplers {
+            let ahead = s.camera_samples_read_ahead();
+            let expected = !matches!(s, Sampler::Random(_))
+                && !matches!(&s, Sampler::Stratified(t) if t.pixel.n_dimensions < 2)
+                && !matches!(&s, Sampler::ZeroTwo(t) if t.pixel.n_dimensions < 2);
+            assert_eq!(ahead, expected, "{s:?}");
+            for p in [IVec2::new(0, 0), IVec2::new(5, 7)] {
+                let in_order = pixel_values(&mut s.clone_seeded(3), p, 6);
+                for batch in [1, 3, 8] {
+                    let read_ahead = pixel_values_read_ahead(&mut s.clone_seeded(3), p, 6, batch);
+                    // Whether the values agree is what the read-ahead check promises
+                    // (where it says no, reading the camera sample twice draws twice)
+                    assert_eq!(in_order == read_ahead, ahead, "{s:?} batch {batch}");
+                }
+            }
+        }
     }
 
     #[test]
