@@ -28,7 +28,7 @@ use crate::sampling::{
     concentric_sample_disk, cosine_hemisphere_pdf, cosine_sample_hemisphere, uniform_cone_pdf,
     uniform_sample_cone, uniform_sample_sphere, uniform_sphere_pdf,
 };
-use crate::shapes::Shape;
+use crate::shapes::{Shape, ShapeSampleCache};
 use crate::spectrum::Spectrum;
 
 /// The largest `f32` below one (pbrt-v3's `OneMinusEpsilon`).
@@ -113,8 +113,8 @@ pub struct DiffuseAreaLight {
     pub shape: Shape,
     /// Emits on both sides of the surface (`"bool twosided" "true"`).
     pub two_sided: bool,
-    /// `shape.area()`, cached.
-    pub area: f32,
+    /// What sampling reads of `shape` that is the same for every sample, its area among it.
+    pub cache: ShapeSampleCache,
 }
 
 #[derive(Clone, Debug)]
@@ -223,13 +223,18 @@ impl DiffuseAreaLight {
     /// points to, or on both when `two_sided`).
     #[must_use]
     pub fn new(l_emit: Spectrum, shape: Shape, two_sided: bool) -> DiffuseAreaLight {
-        let area = shape.area();
         DiffuseAreaLight {
             l_emit,
+            cache: shape.sample_cache(),
             shape,
             two_sided,
-            area,
         }
+    }
+
+    /// The shape's area.
+    #[must_use]
+    pub fn area(&self) -> f32 {
+        self.cache.area
     }
 
     /// Emitted radiance leaving point `it` (with its surface normal) in direction `w`.
@@ -322,7 +327,7 @@ impl Light {
                 })
             }
             Light::DiffuseArea(al) => {
-                let (p_shape, pdf) = al.shape.sample_given_area(reference, u, || al.area)?;
+                let (p_shape, pdf) = al.shape.sample_cached(reference, u, &al.cache)?;
                 let to_light = p_shape.p - reference.p;
                 if pdf == 0.0 || to_light.length_squared() == 0.0 {
                     return None;
@@ -363,7 +368,7 @@ impl Light {
             Light::Distant(dl) => dl.l * PI * dl.world_radius * dl.world_radius,
             Light::DiffuseArea(al) => {
                 let sides = if al.two_sided { 2.0 } else { 1.0 };
-                sides * al.l_emit * al.area * PI
+                sides * al.l_emit * al.area() * PI
             }
         }
     }
@@ -468,7 +473,11 @@ impl Light {
             }
             Light::Distant(dl) => (1.0 / (PI * dl.world_radius * dl.world_radius), 0.0),
             Light::DiffuseArea(al) => {
-                let pdf_pos = if al.area > 0.0 { 1.0 / al.area } else { 0.0 };
+                let pdf_pos = if al.area() > 0.0 {
+                    1.0 / al.area()
+                } else {
+                    0.0
+                };
                 let cos = n_light.dot(ray.d);
                 let pdf_dir = if al.two_sided {
                     0.5 * cosine_hemisphere_pdf(cos.abs())

@@ -312,12 +312,9 @@ fn unit_sphere_shape() -> Shape {
 }
 
 fn area_light(two_sided: bool) -> Light {
-    Light::DiffuseArea(DiffuseAreaLight {
-        l_emit: Vec3::new(1.0, 2.0, 3.0),
-        shape: unit_sphere_shape(),
-        two_sided,
-        area: 4.0 * PI,
-    })
+    let light = DiffuseAreaLight::new(Vec3::new(1.0, 2.0, 3.0), unit_sphere_shape(), two_sided);
+    assert!((light.area() - 4.0 * PI).abs() < 1e-5, "{}", light.area());
+    Light::DiffuseArea(light)
 }
 
 #[test]
@@ -368,7 +365,7 @@ fn diffuse_area_light_sample_li_and_pdf_li_agree() {
     let Light::DiffuseArea(al) = &light else {
         panic!()
     };
-    assert!(close(al.area, 4.0 * PI, 1e-4));
+    assert!(close(al.area(), 4.0 * PI, 1e-4));
     let reference = at(Vec3::ZERO);
     let cos_max = (1.0f32 - 1.0 / 25.0).sqrt();
     for u in grid(8) {

@@ -252,7 +252,7 @@ impl SceneBuilder {
             }
         }
         let light = DiffuseAreaLight::new(l, shape.clone(), two_sided);
-        if first && light.area == 0.0 {
+        if first && light.area() == 0.0 {
             self.warn(loc, "area light shape has zero area");
         }
         Some(Light::DiffuseArea(light))

@@ -25,8 +25,8 @@ mod efloat;
 mod sphere;
 mod triangle;
 
-pub use triangle::TriangleMesh;
 pub(crate) use triangle::{intersect_watertight_with, WatertightRay};
+pub use triangle::{TriangleMesh, TriangleSampleFrame};
 
 use std::sync::Arc;
 
@@ -81,6 +81,16 @@ pub enum Shape {
 
 /// What a cheap intersection test keeps about a hit, enough to build the full
 /// [`SurfaceInteraction`] later for the closest hit only.
+/// What sampling a shape reads of it that is the same for every sample (see
+/// [`Shape::sample_cache`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeSampleCache {
+    /// [`Shape::area`].
+    pub area: f32,
+    /// A triangle's [`TriangleSampleFrame`]; `None` for other shapes.
+    pub triangle: Option<TriangleSampleFrame>,
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Hit {
     pub t: f32,
@@ -176,23 +186,36 @@ impl Shape {
     /// infinite. Spheres use cone sampling when `reference` is outside.
     #[must_use]
     pub fn sample(&self, reference: &Interaction, u: Vec2) -> Option<(Interaction, f32)> {
-        self.sample_given_area(reference, u, || self.area())
+        self.sample_cached(reference, u, &self.sample_cache())
     }
 
-    /// [`Shape::sample`] for a caller that knows the shape's area (an area light caches it):
-    /// `area()` must return [`Shape::area`]; it is called only when needed.
+    /// What [`Shape::sample`] reads of the shape that is the same for every sample, for a
+    /// caller that samples it many times (an area light).
+    #[must_use]
+    pub fn sample_cache(&self) -> ShapeSampleCache {
+        ShapeSampleCache {
+            area: self.area(),
+            triangle: match self {
+                Shape::Triangle(t) => Some(t.sample_frame()),
+                _ => None,
+            },
+        }
+    }
+
+    /// [`Shape::sample`] with the shape's [`Shape::sample_cache`].
     #[inline]
     #[must_use]
-    pub fn sample_given_area(
+    pub fn sample_cached(
         &self,
         reference: &Interaction,
         u: Vec2,
-        area: impl FnOnce() -> f32,
+        cache: &ShapeSampleCache,
     ) -> Option<(Interaction, f32)> {
         let (it, pdf) = match self {
             Shape::Sphere(s) => s.sample_from(reference, u),
             Shape::Triangle(t) => {
-                let (it, pdf) = t.sample_area_given(u, area());
+                let frame = cache.triangle.unwrap_or_else(|| t.sample_frame());
+                let (it, pdf) = t.sample_area_in(u, cache.area, &frame);
                 (it, area_to_solid_angle(reference, &it, pdf))
             }
             Shape::Disk(_) => {

@@ -236,21 +236,37 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
 
     /// pbrt-v3's `Triangle::Sample(u, &pdf)`.
     pub fn sample_area(&self, u: Vec2) -> (Interaction, f32) {
-        self.sample_area_given(u, self.area())
+        self.sample_area_in(u, self.area(), &self.sample_frame())
     }
 
-    /// [`Triangle::sample_area`] for a caller that has `area` (which must be
-    /// [`Triangle::area`]) at hand.
-    pub(crate) fn sample_area_given(&self, u: Vec2, area: f32) -> (Interaction, f32) {
+    /// What [`Triangle::sample_area`] reads of the triangle that is the same for every
+    /// sample, for a caller that samples it many times (an area light).
+    #[must_use]
+    pub fn sample_frame(&self) -> TriangleSampleFrame {
+        let p = self.mesh.vertices(self.index);
+        TriangleSampleFrame {
+            p,
+            n: (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero(),
+        }
+    }
+
+    /// [`Triangle::sample_area`] for a caller that has `area` and `frame` (which must be
+    /// [`Triangle::area`] and [`Triangle::sample_frame`]) at hand.
+    pub(crate) fn sample_area_in(
+        &self,
+        u: Vec2,
+        area: f32,
+        frame: &TriangleSampleFrame,
+    ) -> (Interaction, f32) {
         let mesh = &*self.mesh;
-        let v = mesh.vertex_indices(self.index);
-        let [p0, p1, p2] = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
+        let [p0, p1, p2] = frame.p;
         let b = uniform_sample_triangle(u);
         let b2 = 1.0 - b.x - b.y;
         let p = b.x * p0 + b.y * p1 + b2 * p2;
         // Compute surface normal for sampled point on triangle
-        let mut n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let mut n = frame.n;
         if let Some(mn) = &mesh.n {
+            let v = mesh.vertex_indices(self.index);
             let ns = b.x * mn[v[0]] + b.y * mn[v[1]] + b2 * mn[v[2]];
             n = face_forward(n, ns);
         } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
@@ -266,6 +282,15 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         };
         (it, 1.0 / area)
     }
+}
+
+/// A triangle's vertices and its geometric normal `normalize((p1 - p0) x (p2 - p0))` (zero
+/// for a degenerate triangle): pbrt-v3 recomputes the normal for each sample of the
+/// triangle, and it is the same every time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleSampleFrame {
+    p: [Vec3; 3],
+    n: Vec3,
 }
 
 /// The per-ray part of the watertight test: the permutation that makes the ray direction's
