@@ -1,7 +1,8 @@
 //! `Integrator "whitted" "integer maxdepth" [5]`: pbrt-v3's Whitted ray tracer and the
 //! `SamplerIntegrator` render loop around it: 16x16 tiles rendered in parallel, each with its
 //! own sampler seeded by the tile index, merged into the film in tile order so the image does
-//! not depend on the number of threads.
+//! not depend on the number of threads. Where the sampler allows it, a pixel's camera rays are
+//! made eight at a time in SIMD lanes, the samples then shaded one by one as before.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -284,6 +285,7 @@ impl Whitted<'_> {
                         sampler.set_sample_number(first + k as u64);
                         *camera_sample = self.camera_sample(&mut sampler, pixel);
                     }
+                    // (Their weights are all 1, as `generate_ray`'s)
                     let rays = setup.camera.generate_rays(&camera_samples);
                     for k in 0..n {
                         sampler.set_sample_number(first + k as u64);
