@@ -1,6 +1,7 @@
 //! `pbrt-rs bench SCENE --ref REF --manifest M --equal-time`, run as the built binary on a
 //! small scene with a manifest the test writes.
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -28,7 +29,7 @@ Shape "sphere" "float radius" [0.6]
 WorldEnd
 "#;
 
-fn run(args: &[&std::ffi::OsStr]) -> Output {
+fn run(args: &[&OsStr]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_pbrt-rs"))
         .args(args)
         .output()
@@ -69,19 +70,40 @@ fn fixture(name: &str, wall: &str) -> (PathBuf, PathBuf, PathBuf) {
     (scene, reference, manifest)
 }
 
-/// `pbrt-rs bench SCENE --ref REF --spp 1,4 --manifest MANIFEST --equal-time`.
-fn bench_equal_time(scene: &Path, reference: &Path, manifest: &Path) -> Output {
-    run(&[
+/// `pbrt-rs --quiet ARGS SCENE -o OUT`, which must succeed.
+fn render_quietly(scene: &Path, args: &[&str], out: &Path) {
+    let mut a: Vec<&OsStr> = vec!["--quiet".as_ref()];
+    a.extend(args.iter().map(OsStr::new));
+    a.extend([scene.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let o = run(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// `pbrt-rs bench SCENE --ref REF --spp 1,4` followed by `more`.
+fn bench_1_4(scene: &Path, reference: &Path, more: &[&OsStr]) -> Output {
+    let mut args: Vec<&OsStr> = vec![
         "bench".as_ref(),
         scene.as_os_str(),
         "--ref".as_ref(),
         reference.as_os_str(),
         "--spp".as_ref(),
         "1,4".as_ref(),
-        "--manifest".as_ref(),
-        manifest.as_os_str(),
-        "--equal-time".as_ref(),
-    ])
+    ];
+    args.extend_from_slice(more);
+    run(&args)
+}
+
+/// `pbrt-rs bench SCENE --ref REF --spp 1,4 --manifest MANIFEST --equal-time`.
+fn bench_equal_time(scene: &Path, reference: &Path, manifest: &Path) -> Output {
+    bench_1_4(
+        scene,
+        reference,
+        &[
+            "--manifest".as_ref(),
+            manifest.as_os_str(),
+            "--equal-time".as_ref(),
+        ],
+    )
 }
 
 #[test]
@@ -130,7 +152,7 @@ fn bench_refuses(name: &str, args: &[&str], expect: &str) {
         "--ref".as_ref(),
         scene.as_os_str(),
     ];
-    a.extend(args.iter().map(std::ffi::OsStr::new));
+    a.extend(args.iter().map(OsStr::new));
     let o = run(&a);
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -178,16 +200,7 @@ fn more_runs_keep_the_same_images() {
     // counts and errors are those of a single run.
     let (scene, reference, _) = fixture("runs", "0.3");
     let bench = |runs: &str| {
-        let o = run(&[
-            "bench".as_ref(),
-            scene.as_os_str(),
-            "--ref".as_ref(),
-            reference.as_os_str(),
-            "--spp".as_ref(),
-            "1,4".as_ref(),
-            "--runs".as_ref(),
-            runs.as_ref(),
-        ]);
+        let o = bench_1_4(&scene, &reference, &["--runs".as_ref(), runs.as_ref()]);
         let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
         assert!(
             o.status.success(),
@@ -221,12 +234,7 @@ fn manifest_fixture() -> (PathBuf, PathBuf) {
         ("fam_256", vec!["--spp", "256"]),
         ("fam-halton_8", vec!["--sampler", halton]),
     ] {
-        let out = root.join(format!("refs/{name}.exr"));
-        let mut a: Vec<&std::ffi::OsStr> = vec!["--quiet".as_ref()];
-        a.extend(args.iter().map(std::ffi::OsStr::new));
-        a.extend([scene.as_os_str(), "-o".as_ref(), out.as_os_str()]);
-        let o = run(&a);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        render_quietly(&scene, &args, &root.join(format!("refs/{name}.exr")));
     }
     let manifest = root.join("refs/MANIFEST.tsv");
     let row = |name: &str, sampler: &str, spp: u32| {
@@ -339,11 +347,7 @@ fn a_sampler_override_renders_as_the_directive_in_the_scene_would() {
     .unwrap();
     let image = |name: &str, args: &[&str], scene: &Path| {
         let out = dir.join(format!("{name}.exr"));
-        let mut a: Vec<&std::ffi::OsStr> = vec!["--quiet".as_ref()];
-        a.extend(args.iter().map(std::ffi::OsStr::new));
-        a.extend([scene.as_os_str(), "-o".as_ref(), out.as_os_str()]);
-        let o = run(&a);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        render_quietly(scene, args, &out);
         pbrt_rs::imageio::read_image(&out).unwrap().pixels
     };
     let overridden = image("overridden", &["--sampler", halton], &scene);

@@ -394,23 +394,20 @@ mod tests {
             row("s/lonely_64.exr", 64),
         ];
         let name = |r: Option<&Row>| r.map(Row::name);
-        assert_eq!(
-            name(reference_for(&rows[0], &rows)),
-            Some("a_point_shadow_1024".into())
-        );
-        assert_eq!(
-            name(reference_for(&rows[1], &rows)),
-            Some("a_point_shadow_1024".into())
-        );
-        // A sampler variant has no reference of its own: its base scene's
-        assert_eq!(
-            name(reference_for(&rows[2], &rows)),
-            Some("a_point_shadow_1024".into())
-        );
-        assert_eq!(
-            name(reference_for(&rows[3], &rows)),
-            Some("cpbrt-dragon_256".into())
-        );
+        // (A sampler variant, row 2, has no reference of its own: its base scene's)
+        let expected = [
+            (0, "a_point_shadow_1024"),
+            (1, "a_point_shadow_1024"),
+            (2, "a_point_shadow_1024"),
+            (3, "cpbrt-dragon_256"),
+        ];
+        for (i, reference) in expected {
+            assert_eq!(
+                name(reference_for(&rows[i], &rows)),
+                Some(reference.into()),
+                "row {i}"
+            );
+        }
         // 64 samples are not a reference
         assert_eq!(reference_for(&rows[5], &rows), None);
     }
