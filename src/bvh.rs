@@ -18,7 +18,7 @@ use glam::Vec3;
 use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
 use crate::shapes::{Hit, Shape, Triangle, TriangleMesh, WatertightRay};
-use tri4::TriGroup;
+use tri4::{Indexed, IndexedGroup, TriGroup};
 use wide::{Child, RayBoxes, WideNode};
 
 /// No material (pbrt-v3's `""`/`"none"`/`"interface"` material: the surface only bounds media).
@@ -123,13 +123,14 @@ type GroupLane = (usize, usize);
 /// What [`Bvh::make_groups`] needs from [`Bvh::classify_leaves`].
 #[derive(Default)]
 struct PendingGroups {
-    /// The sizes of the leaves that become groups, in order.
-    leaves: Vec<u8>,
+    /// The kinds and sizes of the leaves that become groups, in order.
+    leaves: Vec<(LeafKind, u8)>,
     /// Their triangles' ids in leaf order, each followed, for a mesh without per-vertex data
     /// (which may give up its own), by its three vertex indices. In chunks, each freed as
     /// soon as its groups are made.
     chunks: Vec<Vec<u32>>,
     n_groups: usize,
+    n_indexed: usize,
     /// The meshes that give up their positions once the groups are made.
     shed: Vec<bool>,
 }
@@ -151,6 +152,32 @@ impl PendingGroups {
     }
 }
 
+/// How a leaf's primitives are kept.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum LeafKind {
+    /// Their ids, in [`Bvh::refs`], each tested through its shape.
+    #[default]
+    Refs,
+    /// Triangles whose hits [`Triangle::intersect_hit`] never rejects, with their vertices
+    /// copied into [`Bvh::groups`].
+    Copied,
+    /// Such triangles of one large mesh with per-vertex data, by their vertex indices in
+    /// [`Bvh::indexed`] (see [`INDEXED_MIN_TRIANGLES`]).
+    Indexed,
+}
+
+impl LeafKind {
+    /// The kind whose bit 0 says [`LeafKind::Copied`] and bit 1 [`LeafKind::Indexed`].
+    #[inline(always)]
+    const fn from_bits(bits: u8) -> LeafKind {
+        match bits {
+            1 => LeafKind::Copied,
+            2 => LeafKind::Indexed,
+            _ => LeafKind::Refs,
+        }
+    }
+}
+
 /// pbrt-v3's `LinearBVHNode`: a leaf's first primitive and count, or an interior node's
 /// second child (the first follows it directly) and split axis.
 #[derive(Clone, Copy, Debug, Default)]
@@ -163,10 +190,9 @@ struct LinearNode {
     /// Number of primitives; 0 for interior nodes.
     n_prims: u16,
     axis: u8,
-    /// For leaves: whether every primitive is a triangle whose hits are never rejected for
-    /// degeneracy, so [`Bvh::groups`] alone answers its intersection tests; `offset` is
-    /// then the leaf's first group.
-    all_triangles: bool,
+    /// For leaves: how the primitives are kept; `offset` is the first of them in
+    /// [`Bvh::refs`], [`Bvh::groups`] or [`Bvh::indexed`].
+    kind: LeafKind,
 }
 
 const _: () = assert!(std::mem::size_of::<LinearNode>() == 32);
@@ -193,6 +219,12 @@ const MIN_LEAF_LIMIT: usize = 8;
 /// SAH cost of a primitive in a leaf relative to a node traversal (pbrt-v3: 1); lower since
 /// leaf triangles are tested four or eight at a time.
 const LEAF_COST_PER_PRIM: f32 = 0.5;
+/// Meshes of at least this many triangles with per-vertex normals, tangents or uvs keep
+/// their grouped triangles as vertex indices ([`LeafKind::Indexed`], 16 bytes a triangle)
+/// instead of copies of the vertices (40): such a mesh keeps its own arrays for shading, and
+/// with copies besides, its memory would peak above 64 bytes a triangle. Each leaf test then
+/// fetches the vertices from the mesh.
+const INDEXED_MIN_TRIANGLES: usize = 1 << 22;
 /// SAH weight, in triangles, of a primitive that is not tested in a group of four: a
 /// sphere's or disk's test transforms the ray and solves with error bounds.
 const COSTLY_PRIM_WEIGHT: f32 = 8.0;
@@ -205,7 +237,7 @@ pub struct Bvh {
     pub meshes: Vec<MeshPrimitive>,
     /// The id of each mesh's first triangle.
     mesh_first: Vec<u32>,
-    /// The primitive ids of the leaves that are not `all_triangles`, leaf by leaf.
+    /// The primitive ids of the [`LeafKind::Refs`] leaves, leaf by leaf.
     refs: Vec<u32>,
     /// Bounds of everything, and the root: a leaf, or the first of [`Bvh::nodes`].
     bounds: Bounds3,
@@ -215,9 +247,11 @@ pub struct Bvh {
     /// The binary tree the wide one was made from, to check the traversal against.
     #[cfg(test)]
     binary: Vec<LinearNode>,
-    /// The triangles of the `all_triangles` leaves, four to a group: such leaves are tested
-    /// without going through the shapes and their meshes.
+    /// The triangles of the [`LeafKind::Copied`] leaves, four to a group: such leaves are
+    /// tested without going through the shapes and their meshes.
     groups: Vec<TriGroup>,
+    /// The triangles of the [`LeafKind::Indexed`] leaves, four to a group.
+    indexed: Vec<IndexedGroup>,
 }
 
 /// pbrt-v3's `BVHPrimitiveInfo`, without the centroid (recomputed from the bounds, which
@@ -251,6 +285,17 @@ impl Bvh {
         primitives: Vec<Primitive>,
         meshes: Vec<MeshPrimitive>,
         max_prims_in_node: usize,
+    ) -> Bvh {
+        Bvh::build_with_layout(primitives, meshes, max_prims_in_node, INDEXED_MIN_TRIANGLES)
+    }
+
+    /// [`Bvh::build_with_meshes`], with meshes of per-vertex data kept as
+    /// [`LeafKind::Indexed`] from `indexed_min_triangles` triangles on.
+    fn build_with_layout(
+        primitives: Vec<Primitive>,
+        meshes: Vec<MeshPrimitive>,
+        max_prims_in_node: usize,
+        indexed_min_triangles: usize,
     ) -> Bvh {
         let mut mesh_first = Vec::with_capacity(meshes.len());
         let mut total = primitives.len();
@@ -299,7 +344,7 @@ impl Bvh {
         let mut nodes = Vec::with_capacity(count);
         close_gaps(sparse, 0, &mut nodes);
         drop(room);
-        let pending = bvh.classify_leaves(&mut nodes, order);
+        let pending = bvh.classify_leaves(&mut nodes, order, indexed_min_triangles);
         bvh.nodes = Vec::with_capacity(nodes.len() / 7);
         bvh.root = Some(wide::wide_nodes(&nodes, 0, &mut bvh.nodes));
         bvh.bounds = Bounds3 {
@@ -319,16 +364,27 @@ impl Bvh {
 
     /// Gives the leaves of `nodes` their primitives, `order` holding their ids leaf by leaf:
     /// leaves made only of triangles that [`Prim::groupable_vertices`] take their first group
-    /// in [`Bvh::groups`] (made later by [`Bvh::make_groups`]), the others list their ids in
-    /// [`Bvh::refs`].
+    /// in [`Bvh::groups`] or, when they all belong to one mesh of per-vertex data with at
+    /// least `indexed_min_triangles` triangles, in [`Bvh::indexed`] (either made later by
+    /// [`Bvh::make_groups`]); the others list their ids in [`Bvh::refs`].
     ///
     /// A mesh all of whose triangles go into groups, and which has no per-vertex normals,
     /// tangents or uvs, then gives up its own vertex arrays: hits on it are shaded from the
     /// groups' copy. To keep the peak low, the vertex indices of such meshes' grouped
     /// triangles are gathered with the ids, so the meshes' index arrays can go now, before
     /// the groups are made (other meshes keep theirs, which the groups read).
-    fn classify_leaves(&mut self, nodes: &mut [LinearNode], order: Vec<u32>) -> PendingGroups {
+    fn classify_leaves(
+        &mut self,
+        nodes: &mut [LinearNode],
+        order: Vec<u32>,
+        indexed_min_triangles: usize,
+    ) -> PendingGroups {
         let mut mesh_in_refs = vec![false; self.meshes.len()];
+        let indexed_mesh: Vec<bool> = self
+            .meshes
+            .iter()
+            .map(|m| !m.mesh.is_plain() && m.mesh.triangle_count() >= indexed_min_triangles)
+            .collect();
         let mut pending = PendingGroups::default();
         let (mut refs, mut next) = (Vec::new(), 0);
         for node in nodes.iter_mut().filter(|n| n.n_prims > 0) {
@@ -340,10 +396,20 @@ impl Bvh {
                 .iter()
                 .all(|&id| self.prim(id).groupable_vertices().is_some())
             {
-                node.all_triangles = true;
+                let m = self.mesh_index(leaf[0]);
+                let one_mesh = leaf.iter().all(|&id| self.mesh_index(id) == m);
+                if one_mesh && m.is_some_and(|m| indexed_mesh[m]) {
+                    node.kind = LeafKind::Indexed;
+                    node.offset = pending.n_indexed as u32;
+                    pending.n_indexed += leaf.len().div_ceil(4);
+                    pending.leaves.push((LeafKind::Indexed, node.n_prims as u8));
+                    pending.push(leaf);
+                    continue;
+                }
+                node.kind = LeafKind::Copied;
                 node.offset = pending.n_groups as u32;
                 pending.n_groups += leaf.len().div_ceil(4);
-                pending.leaves.push(node.n_prims as u8);
+                pending.leaves.push((LeafKind::Copied, node.n_prims as u8));
                 for &id in leaf {
                     match self
                         .mesh_index(id)
@@ -396,11 +462,24 @@ impl Bvh {
                 .expect("classify_leaves wrote every grouped triangle")
         };
         let mut groups = Vec::with_capacity(pending.n_groups);
-        for count in pending.leaves {
+        let mut indexed = Vec::with_capacity(pending.n_indexed);
+        for (kind, count) in pending.leaves {
             let mut left = usize::from(count);
             while left > 0 {
                 let lanes = left.min(4);
                 left -= lanes;
+                if kind == LeafKind::Indexed {
+                    let mut tris = [[0; 3]; 4];
+                    let mut ids = [0; 4];
+                    for (tri, id) in tris.iter_mut().zip(&mut ids).take(lanes) {
+                        *id = next();
+                        let m = self.mesh_of(*id);
+                        let v = self.meshes[m].mesh.vertex_indices(*id - self.mesh_first[m]);
+                        *tri = v.map(|i| i as u32);
+                    }
+                    indexed.push(IndexedGroup::new(&tris[..lanes], &ids[..lanes]));
+                    continue;
+                }
                 let mut tris = [[Vec3::ZERO; 3]; 4];
                 let mut ids = [0; 4];
                 for (tri, id) in tris.iter_mut().zip(&mut ids).take(lanes) {
@@ -416,6 +495,7 @@ impl Bvh {
             }
         }
         self.groups = groups;
+        self.indexed = indexed;
         for (m, _) in self
             .meshes
             .iter_mut()
@@ -491,24 +571,37 @@ impl Bvh {
     pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit, Option<GroupLane>)> = None;
         let tri_ray = WatertightRay::new(ray);
-        self.traverse::<true>(ray, |first, count, all_triangles, ray| {
-            if all_triangles {
-                let groups = self.leaf_groups(first, count);
-                if let Some((k, lane, t, data)) =
-                    tri4::leaf_closest(groups, count, &tri_ray, &mut ray.t_max)
-                {
-                    let hit = Hit {
-                        t,
-                        data,
-                        extra: 0.0,
-                    };
-                    best = Some((groups[k].prim[lane], hit, Some((first as usize + k, lane))));
+        let group_hit = |t, data| Hit {
+            t,
+            data,
+            extra: 0.0,
+        };
+        self.traverse::<true>(ray, |first, count, kind, ray| {
+            match kind {
+                LeafKind::Copied => {
+                    let groups = self.leaf_groups(first, count);
+                    if let Some((k, lane, t, data)) =
+                        tri4::leaf_closest(groups, count, &tri_ray, &mut ray.t_max)
+                    {
+                        let at = Some((first as usize + k, lane));
+                        best = Some((groups[k].prim[lane], group_hit(t, data), at));
+                    }
                 }
-            } else {
-                for &id in &self.refs[first as usize..][..count as usize] {
-                    if let Some(hit) = self.prim(id).intersect_hit(ray) {
-                        ray.t_max = hit.t;
-                        best = Some((id, hit, None));
+                LeafKind::Indexed => {
+                    let leaf = self.indexed_leaf(first, count);
+                    if let Some((k, lane, t, data)) =
+                        tri4::leaf_closest(leaf, count, &tri_ray, &mut ray.t_max)
+                    {
+                        // Shaded from the mesh, which keeps its vertices
+                        best = Some((leaf.groups[k].prim[lane], group_hit(t, data), None));
+                    }
+                }
+                LeafKind::Refs => {
+                    for &id in &self.refs[first as usize..][..count as usize] {
+                        if let Some(hit) = self.prim(id).intersect_hit(ray) {
+                            ray.t_max = hit.t;
+                            best = Some((id, hit, None));
+                        }
                     }
                 }
             }
@@ -533,28 +626,41 @@ impl Bvh {
         let mut ray = *ray;
         let mut any = false;
         let tri_ray = WatertightRay::new(&ray);
-        self.traverse::<false>(&mut ray, |first, count, all_triangles, ray| {
-            any = if all_triangles {
-                tri4::leaf_any(self.leaf_groups(first, count), count, &tri_ray, ray.t_max)
-            } else {
-                self.refs[first as usize..][..count as usize]
+        self.traverse::<false>(&mut ray, |first, count, kind, ray| {
+            any = match kind {
+                LeafKind::Copied => {
+                    tri4::leaf_any(self.leaf_groups(first, count), count, &tri_ray, ray.t_max)
+                }
+                LeafKind::Indexed => {
+                    tri4::leaf_any(self.indexed_leaf(first, count), count, &tri_ray, ray.t_max)
+                }
+                LeafKind::Refs => self.refs[first as usize..][..count as usize]
                     .iter()
-                    .any(|&id| self.prim(id).intersect_p(ray))
+                    .any(|&id| self.prim(id).intersect_p(ray)),
             };
             any
         });
         any
     }
 
-    /// The groups of an `all_triangles` leaf of `count` triangles starting at group `first`.
+    /// The groups of a [`LeafKind::Copied`] leaf of `count` triangles from group `first`.
     #[inline(always)]
     fn leaf_groups(&self, first: u32, count: u32) -> &[TriGroup] {
         &self.groups[first as usize..][..count.div_ceil(4) as usize]
     }
 
-    /// pbrt-v3's traversal loop: `visit(first, count, all_triangles, ray)` is called for the
-    /// primitives `first..first + count` (for `all_triangles` leaves: the `count` triangles
-    /// of the groups from `first`) of every leaf the ray's `[0, t_max)` overlaps, near
+    /// The groups of a [`LeafKind::Indexed`] leaf of `count` triangles from group `first`,
+    /// with their mesh's positions.
+    #[inline(always)]
+    fn indexed_leaf(&self, first: u32, count: u32) -> Indexed<'_> {
+        let groups = &self.indexed[first as usize..][..count.div_ceil(4) as usize];
+        let mesh = &self.meshes[self.mesh_of(groups[0].prim[0])].mesh;
+        Indexed { groups, p: &mesh.p }
+    }
+
+    /// pbrt-v3's traversal loop: `visit(first, count, kind, ray)` is called for the
+    /// primitives `first..first + count` (for grouped leaves: the `count` triangles of the
+    /// groups from `first`) of every leaf the ray's `[0, t_max)` overlaps, near
     /// child first, and must test them in that order; it may shorten `ray.t_max` and returns
     /// `true` to stop.
     ///
@@ -564,7 +670,7 @@ impl Bvh {
     fn traverse<const ORDERED: bool>(
         &self,
         ray: &mut Ray,
-        mut visit: impl FnMut(u32, u32, bool, &mut Ray) -> bool,
+        mut visit: impl FnMut(u32, u32, LeafKind, &mut Ray) -> bool,
     ) {
         let Some(root) = self.root else {
             return;
@@ -589,7 +695,7 @@ impl Bvh {
             if current.n_prims > 0 {
                 // Intersect ray with primitives in leaf BVH node
                 let count = u32::from(current.n_prims);
-                if visit(current.offset, count, current.all_triangles, ray) {
+                if visit(current.offset, count, current.kind, ray) {
                     return;
                 }
             } else {
@@ -706,7 +812,7 @@ fn write_leaf(nodes: &mut [LinearNode], bounds: Bounds3, first: usize, count: us
         offset: first as u32,
         n_prims: count as u16,
         axis: 0,
-        all_triangles: false,
+        kind: LeafKind::Refs,
     };
     1
 }
@@ -878,7 +984,7 @@ impl Build<'_> {
             offset: 0,
             n_prims: 0,
             axis: dim as u8,
-            all_triangles: false,
+            kind: LeafKind::Refs,
         };
         let (left, right) = info.split_at_mut(mid);
         if n >= PARALLEL_THRESHOLD {
@@ -1007,7 +1113,7 @@ mod tests {
         let mut stack = vec![(bvh.root.expect("a root"), bvh.world_bound())];
         while let Some((c, bounds)) = stack.pop() {
             if c.n_prims > 0 {
-                assert!(c.all_triangles);
+                assert_eq!(c.kind, LeafKind::Copied);
                 assert_eq!(c.offset as usize, next_group);
                 next_group += usize::from(c.n_prims).div_ceil(4);
                 let ids = bvh
@@ -1194,8 +1300,8 @@ mod tests {
             let target = Vec3::new(2.0 + 0.2 * k as f32, 0.0, 4.0 - 0.7 * k as f32);
             let o = Vec3::new(3.0, 4.0, 0.0);
             let mut ray = Ray::new(o, target - o);
-            bvh.traverse::<true>(&mut ray, |first, count, all_triangles, _| {
-                if !all_triangles {
+            bvh.traverse::<true>(&mut ray, |first, count, kind, _| {
+                if kind == LeafKind::Refs {
                     let refs = &bvh.refs[first as usize..][..count as usize];
                     sphere_tests += refs.iter().filter(|&&id| id == 2).count();
                 }
@@ -1254,5 +1360,111 @@ mod tests {
             total as f32 / 100.0,
             NODE_VISITS.with(|c| c.get()) as f32 / 100.0
         );
+    }
+
+    /// A bumpy grid of `n x n` cells as a mesh with per-vertex normals (and uvs with `uv`).
+    fn grid_mesh(n: u32, uv: bool) -> TriangleMesh {
+        let mut rng = crate::rng::Rng::new();
+        let (mut p, mut normals, mut uvs, mut idx) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for j in 0..=n {
+            for i in 0..=n {
+                let (x, z) = (i as f32 / n as f32, j as f32 / n as f32);
+                p.push(Vec3::new(x, 0.05 * rng.uniform_f32(), z));
+                normals.push(Vec3::new(
+                    rng.uniform_f32() - 0.5,
+                    1.0,
+                    rng.uniform_f32() - 0.5,
+                ));
+                uvs.push(glam::Vec2::new(x, z));
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * (n + 1) + i;
+                idx.extend([a, a + 1, a + n + 2, a, a + n + 2, a + n + 1]);
+            }
+        }
+        let uv = uv.then_some(uvs);
+        let t = crate::geometry::Transform::IDENTITY;
+        TriangleMesh::new(&t, false, idx, p, Some(normals), None, uv)
+    }
+
+    /// Leaves kept as vertex indices give every ray the same closest hit, with the same
+    /// interaction bit for bit, and the same any-hit answer as leaves of copied vertices;
+    /// leaves that mix meshes, or hold other shapes, stay as they were.
+    #[test]
+    fn indexed_leaves_answer_as_copied_ones() {
+        use crate::shapes::{Sphere, Triangle};
+        for (max_prims, uv) in [(4, false), (8, true), (20, false)] {
+            let meshes = || {
+                vec![
+                    MeshPrimitive {
+                        mesh: Arc::new(grid_mesh(24, uv)),
+                        material: 1,
+                    },
+                    MeshPrimitive {
+                        mesh: Arc::new(grid_mesh(3, !uv)),
+                        material: 2,
+                    },
+                ]
+            };
+            // A loose triangle of the first mesh and a sphere beside the meshes
+            let loose = Triangle {
+                mesh: meshes()[0].mesh.clone(),
+                index: 17,
+            };
+            let t = crate::geometry::Transform::translate(Vec3::new(0.5, 0.1, 0.5));
+            let ball = Arc::new(Sphere::new(&t, false, 0.05, -0.05, 0.05, 360.0));
+            let prims = || {
+                vec![
+                    Primitive {
+                        shape: Shape::Triangle(loose.clone()),
+                        material: 3,
+                        area_light: None,
+                    },
+                    Primitive {
+                        shape: Shape::Sphere(ball.clone()),
+                        material: 4,
+                        area_light: None,
+                    },
+                ]
+            };
+            let copied = Bvh::build_with_layout(prims(), meshes(), max_prims, usize::MAX);
+            let indexed = Bvh::build_with_layout(prims(), meshes(), max_prims, 1000);
+            assert!(copied.indexed.is_empty());
+            // The large mesh's leaves are indexed; the small one, under 1000 triangles, is
+            // copied, as are leaves shared by both meshes or with the loose triangle
+            assert!(indexed.indexed.len() > 200, "{}", indexed.indexed.len());
+            assert!(!indexed.groups.is_empty());
+            assert!(indexed.groups.len() < copied.groups.len());
+            let mut rng = crate::rng::Rng::new();
+            let mut u = || rng.uniform_f32();
+            let (mut hits, mut indexed_hits) = (0, 0);
+            for k in 0..4000 {
+                let o = Vec3::new(1.4 * u() - 0.2, 0.3 + u(), 1.4 * u() - 0.2);
+                let target = Vec3::new(u(), 0.05 * u(), u());
+                let mut ray = Ray::new(o, target - o);
+                if k % 4 == 0 {
+                    ray.t_max = 2.0 * u();
+                }
+                let (mut r1, mut r2) = (ray, ray);
+                let a = copied.intersect(&mut r1);
+                let b = indexed.intersect(&mut r2);
+                assert_eq!(r1.t_max.to_bits(), r2.t_max.to_bits());
+                assert_eq!(a, b);
+                assert_eq!(copied.intersect_p(&ray), indexed.intersect_p(&ray));
+                if let Some(si) = b {
+                    hits += 1;
+                    let first = indexed.mesh_first[0];
+                    indexed_hits += usize::from((first..first + 1152).contains(&si.prim));
+                    assert_eq!(copied.material(si.prim), indexed.material(si.prim));
+                }
+            }
+            assert!(
+                indexed_hits > 1000,
+                "{hits} hits, {indexed_hits} on the large mesh"
+            );
+        }
     }
 }

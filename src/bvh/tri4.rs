@@ -4,7 +4,7 @@
 //! then accepted in order, each against the `t_max` the lanes before it left, exactly as a
 //! scalar loop over the leaf would.
 
-use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
+use std::ops::{Add, BitAnd, BitOr, Deref, Div, Mul, Not, Sub};
 
 use glam::{BVec4A, Vec3, Vec4};
 
@@ -46,23 +46,121 @@ impl TriGroup {
     }
 }
 
+/// Up to four triangles of one mesh by their vertex indices, `v[vertex][i]` for primitive
+/// `prim[i]`: a quarter of a [`TriGroup`]'s size, for meshes too large to copy. Unused lanes
+/// repeat lane 0's indices, so every index is one of the mesh's.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(super) struct IndexedGroup {
+    v: [[u32; 4]; 3],
+    pub(super) prim: [u32; 4],
+}
+
+const _: () = assert!(std::mem::size_of::<IndexedGroup>() == 64);
+
+impl IndexedGroup {
+    /// The triangles with vertex indices `tris` (one to four), which are primitives `ids`.
+    pub(super) fn new(tris: &[[u32; 3]], ids: &[u32]) -> IndexedGroup {
+        let mut v = [[tris[0][0]; 4], [tris[0][1]; 4], [tris[0][2]; 4]];
+        let mut prim = [ids[0]; 4];
+        for (lane, tri) in tris.iter().enumerate() {
+            prim[lane] = ids[lane];
+            for (j, &i) in tri.iter().enumerate() {
+                v[j][lane] = i;
+            }
+        }
+        IndexedGroup { v, prim }
+    }
+
+    /// The group's triangles with their vertices fetched from `p`, the mesh's positions.
+    #[inline(always)]
+    fn gather(&self, p: &[Vec3]) -> TriGroup {
+        let vertex = |j: usize| {
+            let [a, b, c, d] = self.v[j].map(|i| p[i as usize]);
+            [
+                Vec4::new(a.x, b.x, c.x, d.x),
+                Vec4::new(a.y, b.y, c.y, d.y),
+                Vec4::new(a.z, b.z, c.z, d.z),
+            ]
+        };
+        TriGroup {
+            v: [vertex(0), vertex(1), vertex(2)],
+            prim: self.prim,
+        }
+    }
+}
+
+/// Where a leaf's groups are: copied ([`TriGroup`]s, tested in place) or indexed
+/// ([`Indexed`], whose vertices are fetched batch by batch).
+pub(super) trait LeafGroups {
+    type Batch: Deref<Target = [TriGroup]>;
+    /// Groups `k..k + taken` (`taken` one or two) ready to test.
+    fn batch(&self, k: usize, taken: usize) -> Self::Batch;
+}
+
+impl<'a> LeafGroups for &'a [TriGroup] {
+    type Batch = &'a [TriGroup];
+    #[inline(always)]
+    fn batch(&self, k: usize, taken: usize) -> &'a [TriGroup] {
+        &self[k..k + taken]
+    }
+}
+
+/// A leaf's [`IndexedGroup`]s and the positions of the mesh they index.
+#[derive(Clone, Copy)]
+pub(super) struct Indexed<'a> {
+    pub(super) groups: &'a [IndexedGroup],
+    pub(super) p: &'a [Vec3],
+}
+
+/// One or two [`TriGroup`]s gathered from an [`Indexed`] leaf.
+pub(super) struct Gathered {
+    groups: [TriGroup; 2],
+    len: usize,
+}
+
+impl Deref for Gathered {
+    type Target = [TriGroup];
+    #[inline(always)]
+    fn deref(&self) -> &[TriGroup] {
+        &self.groups[..self.len]
+    }
+}
+
+impl LeafGroups for Indexed<'_> {
+    type Batch = Gathered;
+    #[inline(always)]
+    fn batch(&self, k: usize, taken: usize) -> Gathered {
+        let first = self.groups[k].gather(self.p);
+        let second = if taken == 2 {
+            self.groups[k + 1].gather(self.p)
+        } else {
+            first
+        };
+        Gathered {
+            groups: [first, second],
+            len: taken,
+        }
+    }
+}
+
 /// The closest hit among the `count` triangles of a leaf's `groups` before `*t_max`, as
 /// (group, lane, t, barycentrics); shortens `*t_max` to it. The triangles are tested in
 /// [`batches`], each against the `t_max` its predecessors left.
 #[inline(always)]
 pub(super) fn leaf_closest(
-    groups: &[TriGroup],
+    groups: impl LeafGroups,
     count: u32,
     r: &WatertightRay,
     t_max: &mut f32,
 ) -> Option<(usize, usize, f32, Vec3)> {
     let mut best = None;
     for (k, taken, n) in batches(count) {
-        let batch = &groups[k..k + taken];
+        let batch = groups.batch(k, taken);
         let hit = if taken == 2 {
-            closest::<Lanes8>(batch, n, r, t_max)
+            closest::<Lanes8>(&batch, n, r, t_max)
         } else {
-            closest::<Vec4>(batch, n, r, t_max)
+            closest::<Vec4>(&batch, n, r, t_max)
         };
         if let Some((i, t, b)) = hit {
             best = Some((k + i / 4, i % 4, t, b));
@@ -73,13 +171,13 @@ pub(super) fn leaf_closest(
 
 /// Whether any of the `count` triangles of a leaf's `groups` is hit before `t_max`.
 #[inline(always)]
-pub(super) fn leaf_any(groups: &[TriGroup], count: u32, r: &WatertightRay, t_max: f32) -> bool {
+pub(super) fn leaf_any(groups: impl LeafGroups, count: u32, r: &WatertightRay, t_max: f32) -> bool {
     batches(count).any(|(k, taken, n)| {
-        let batch = &groups[k..k + taken];
+        let batch = groups.batch(k, taken);
         if taken == 2 {
-            any::<Lanes8>(batch, n, r, t_max)
+            any::<Lanes8>(&batch, n, r, t_max)
         } else {
-            any::<Vec4>(batch, n, r, t_max)
+            any::<Vec4>(&batch, n, r, t_max)
         }
     })
 }

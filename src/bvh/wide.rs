@@ -11,7 +11,7 @@
 
 use glam::Vec3;
 
-use super::LinearNode;
+use super::{LeafKind, LinearNode};
 use crate::geometry::{gamma, Ray};
 
 /// Children per node.
@@ -21,12 +21,12 @@ pub(super) const WIDTH: usize = 8;
 type Lanes = [f32; WIDTH];
 
 /// A child of a [`WideNode`]: an interior node (`n_prims == 0`, `offset` its index in the
-/// node array) or a leaf (`offset` and `n_prims` as in the binary tree's leaf).
+/// node array) or a leaf (`offset`, `n_prims` and `kind` as in the binary tree's leaf).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Child {
     pub(super) offset: u32,
     pub(super) n_prims: u8,
-    pub(super) all_triangles: bool,
+    pub(super) kind: LeafKind,
 }
 
 /// Up to eight children, in the binary tree's depth-first order. The bits of a slot, high to
@@ -45,8 +45,10 @@ pub(super) struct WideNode {
     /// binary node between this node and its children first. The binary nodes are numbered
     /// as in a heap: 0 the top one, `2k + 1` and `2k + 2` the children of `k`.
     second_first: u64,
-    /// Bit `i` set when slot `i` holds a leaf of triangles only.
-    all_triangles: u8,
+    /// Bit `i` set when slot `i` holds a leaf of [`LeafKind::Copied`] triangles.
+    copied: u8,
+    /// Bit `i` set when slot `i` holds a leaf of [`LeafKind::Indexed`] triangles.
+    indexed: u8,
     /// Bit `i` set when slot `i` holds a child.
     used: u8,
 }
@@ -85,7 +87,9 @@ impl WideNode {
         Child {
             offset: self.offset[slot],
             n_prims: self.n_prims[slot],
-            all_triangles: self.all_triangles & (1 << slot) != 0,
+            kind: LeafKind::from_bits(
+                (self.copied >> slot) & 1 | ((self.indexed >> slot) & 1) << 1,
+            ),
         }
     }
 
@@ -240,7 +244,7 @@ pub(super) fn wide_nodes(nodes: &[LinearNode], i: usize, wide: &mut Vec<WideNode
         return Child {
             offset: node.offset,
             n_prims: u8::try_from(node.n_prims).expect("leaves hold at most 255 primitives"),
-            all_triangles: node.all_triangles,
+            kind: node.kind,
         };
     }
     let me = wide.len();
@@ -266,7 +270,8 @@ pub(super) fn wide_nodes(nodes: &[LinearNode], i: usize, wide: &mut Vec<WideNode
         let c = wide_nodes(nodes, s, wide);
         w.offset[slot] = c.offset;
         w.n_prims[slot] = c.n_prims;
-        w.all_triangles |= u8::from(c.all_triangles) << slot;
+        w.copied |= u8::from(c.kind == LeafKind::Copied) << slot;
+        w.indexed |= u8::from(c.kind == LeafKind::Indexed) << slot;
         w.used |= 1 << slot;
         for axis in 0..3 {
             w.lo[axis][slot] = nodes[s].min[axis];
@@ -277,7 +282,7 @@ pub(super) fn wide_nodes(nodes: &[LinearNode], i: usize, wide: &mut Vec<WideNode
     Child {
         offset: me as u32,
         n_prims: 0,
-        all_triangles: false,
+        kind: LeafKind::Refs,
     }
 }
 
