@@ -154,6 +154,7 @@ impl PendingGroups {
 
 /// How a leaf's primitives are kept.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
 enum LeafKind {
     /// Their ids, in [`Bvh::refs`], each tested through its shape.
     #[default]
@@ -164,18 +165,6 @@ enum LeafKind {
     /// Such triangles of one large mesh with per-vertex data, by their vertex indices in
     /// [`Bvh::indexed`] (see [`INDEXED_MIN_TRIANGLES`]).
     Indexed,
-}
-
-impl LeafKind {
-    /// The kind whose bit 0 says [`LeafKind::Copied`] and bit 1 [`LeafKind::Indexed`].
-    #[inline(always)]
-    const fn from_bits(bits: u8) -> LeafKind {
-        match bits {
-            1 => LeafKind::Copied,
-            2 => LeafKind::Indexed,
-            _ => LeafKind::Refs,
-        }
-    }
 }
 
 /// pbrt-v3's `LinearBVHNode`: a leaf's first primitive and count, or an interior node's
@@ -588,12 +577,11 @@ impl Bvh {
                     }
                 }
                 LeafKind::Indexed => {
-                    let leaf = self.indexed_leaf(first, count);
-                    if let Some((k, lane, t, data)) =
-                        tri4::leaf_closest(leaf, count, &tri_ray, &mut ray.t_max)
+                    if let Some((prim, t, data)) =
+                        self.indexed_closest(first, count, &tri_ray, &mut ray.t_max)
                     {
                         // Shaded from the mesh, which keeps its vertices
-                        best = Some((leaf.groups[k].prim[lane], group_hit(t, data), None));
+                        best = Some((prim, group_hit(t, data), None));
                     }
                 }
                 LeafKind::Refs => {
@@ -631,9 +619,7 @@ impl Bvh {
                 LeafKind::Copied => {
                     tri4::leaf_any(self.leaf_groups(first, count), count, &tri_ray, ray.t_max)
                 }
-                LeafKind::Indexed => {
-                    tri4::leaf_any(self.indexed_leaf(first, count), count, &tri_ray, ray.t_max)
-                }
+                LeafKind::Indexed => self.indexed_any(first, count, &tri_ray, ray.t_max),
                 LeafKind::Refs => self.refs[first as usize..][..count as usize]
                     .iter()
                     .any(|&id| self.prim(id).intersect_p(ray)),
@@ -656,6 +642,29 @@ impl Bvh {
         let groups = &self.indexed[first as usize..][..count.div_ceil(4) as usize];
         let mesh = &self.meshes[self.mesh_of(groups[0].prim[0])].mesh;
         Indexed { groups, p: &mesh.p }
+    }
+
+    /// [`tri4::leaf_closest`] on a [`LeafKind::Indexed`] leaf, as (primitive, t,
+    /// barycentrics). Kept out of line, so that the traversals of scenes without such leaves
+    /// stay as compact as they were.
+    #[inline(never)]
+    fn indexed_closest(
+        &self,
+        first: u32,
+        count: u32,
+        r: &WatertightRay,
+        t_max: &mut f32,
+    ) -> Option<(u32, f32, Vec3)> {
+        let leaf = self.indexed_leaf(first, count);
+        let (k, lane, t, data) = tri4::leaf_closest(leaf, count, r, t_max)?;
+        Some((leaf.groups[k].prim[lane], t, data))
+    }
+
+    /// [`tri4::leaf_any`] on a [`LeafKind::Indexed`] leaf (out of line, as
+    /// [`Bvh::indexed_closest`]).
+    #[inline(never)]
+    fn indexed_any(&self, first: u32, count: u32, r: &WatertightRay, t_max: f32) -> bool {
+        tri4::leaf_any(self.indexed_leaf(first, count), count, r, t_max)
     }
 
     /// pbrt-v3's traversal loop: `visit(first, count, kind, ray)` is called for the

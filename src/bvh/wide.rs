@@ -45,10 +45,8 @@ pub(super) struct WideNode {
     /// binary node between this node and its children first. The binary nodes are numbered
     /// as in a heap: 0 the top one, `2k + 1` and `2k + 2` the children of `k`.
     second_first: u64,
-    /// Bit `i` set when slot `i` holds a leaf of [`LeafKind::Copied`] triangles.
-    copied: u8,
-    /// Bit `i` set when slot `i` holds a leaf of [`LeafKind::Indexed`] triangles.
-    indexed: u8,
+    /// The kind of each slot's leaf ([`LeafKind::Refs`] for interior nodes).
+    kind: [LeafKind; WIDTH],
     /// Bit `i` set when slot `i` holds a child.
     used: u8,
 }
@@ -87,9 +85,7 @@ impl WideNode {
         Child {
             offset: self.offset[slot],
             n_prims: self.n_prims[slot],
-            kind: LeafKind::from_bits(
-                (self.copied >> slot) & 1 | ((self.indexed >> slot) & 1) << 1,
-            ),
+            kind: self.kind[slot],
         }
     }
 
@@ -270,8 +266,7 @@ pub(super) fn wide_nodes(nodes: &[LinearNode], i: usize, wide: &mut Vec<WideNode
         let c = wide_nodes(nodes, s, wide);
         w.offset[slot] = c.offset;
         w.n_prims[slot] = c.n_prims;
-        w.copied |= u8::from(c.kind == LeafKind::Copied) << slot;
-        w.indexed |= u8::from(c.kind == LeafKind::Indexed) << slot;
+        w.kind[slot] = c.kind;
         w.used |= 1 << slot;
         for axis in 0..3 {
             w.lo[axis][slot] = nodes[s].min[axis];
