@@ -1,5 +1,6 @@
 //! Micro-benchmarks of the intersection hot path on the Stanford dragon (100k triangles):
-//! PLY load, BVH build, one ray-triangle test, closest-hit and any-hit BVH traversal.
+//! PLY load, BVH build, one ray-triangle test, closest-hit and any-hit BVH traversal, and
+//! the same traversals of the dragon as one mesh with its leaf triangles copied or indexed.
 //!
 //! `cargo bench --bench bvh`; rays are fixed (a seeded generator) so runs compare.
 
@@ -8,7 +9,7 @@ use std::sync::Arc;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use glam::Vec3;
-use pbrt_rs::bvh::{Bvh, Primitive, NO_MATERIAL};
+use pbrt_rs::bvh::{Bvh, MeshPrimitive, Primitive, NO_MATERIAL};
 use pbrt_rs::geometry::{Ray, Transform};
 use pbrt_rs::mesh_io::read_ply;
 use pbrt_rs::shapes::{Shape, Triangle, TriangleMesh};
@@ -16,9 +17,10 @@ use pbrt_rs::shapes::{Shape, Triangle, TriangleMesh};
 const DRAGON: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/stanford-dragon.ply");
 const N_RAYS: usize = 4096;
 
-fn dragon_primitives() -> Vec<Primitive> {
+/// The dragon as a mesh, with its per-vertex normals.
+fn dragon_mesh() -> Arc<TriangleMesh> {
     let data = read_ply(Path::new(DRAGON)).expect("dragon PLY");
-    let mesh = Arc::new(TriangleMesh::new(
+    Arc::new(TriangleMesh::new(
         &Transform::IDENTITY,
         false,
         data.indices,
@@ -26,7 +28,11 @@ fn dragon_primitives() -> Vec<Primitive> {
         data.normals,
         None,
         data.uvs,
-    ));
+    ))
+}
+
+fn dragon_primitives() -> Vec<Primitive> {
+    let mesh = dragon_mesh();
     (0..mesh.triangle_count() as u32)
         .map(|index| Primitive {
             shape: Shape::Triangle(Triangle {
@@ -63,6 +69,26 @@ fn rays(bvh: &Bvh) -> Vec<Ray> {
         .collect()
 }
 
+/// Closest-hit and any-hit traversal benchmarks of `bvh` in group `name`.
+fn traversals(c: &mut Criterion, name: &str, bvh: &Bvh, rays: &[Ray]) {
+    let mut g = c.benchmark_group(name);
+    g.throughput(Throughput::Elements(rays.len() as u64));
+    g.bench_function("closest_hit", |b| {
+        b.iter(|| {
+            let mut hits = 0;
+            for r in rays {
+                let mut r = *r;
+                hits += bvh.intersect(&mut r).is_some() as u32;
+            }
+            hits
+        })
+    });
+    g.bench_function("any_hit", |b| {
+        b.iter(|| rays.iter().filter(|r| bvh.intersect_p(r)).count())
+    });
+    g.finish();
+}
+
 fn benches(c: &mut Criterion) {
     c.bench_function("ply_load_dragon", |b| {
         b.iter(|| read_ply(Path::new(DRAGON)).expect("dragon PLY"))
@@ -77,23 +103,21 @@ fn benches(c: &mut Criterion) {
     });
     let bvh = Bvh::build(prims, 4);
     let rays = rays(&bvh);
+    traversals(c, "dragon_rays", &bvh, &rays);
 
-    let mut g = c.benchmark_group("dragon_rays");
-    g.throughput(Throughput::Elements(N_RAYS as u64));
-    g.bench_function("closest_hit", |b| {
-        b.iter(|| {
-            let mut hits = 0;
-            for r in &rays {
-                let mut r = *r;
-                hits += bvh.intersect(&mut r).is_some() as u32;
-            }
-            hits
-        })
-    });
-    g.bench_function("any_hit", |b| {
-        b.iter(|| rays.iter().filter(|r| bvh.intersect_p(r)).count())
-    });
-    g.finish();
+    // The leaf layouts of a mesh with per-vertex data: vertex copies, as for meshes under
+    // 2^22 triangles, and vertex indices, as for larger ones
+    for (name, indexed_min_triangles) in [
+        ("dragon_mesh_copied", usize::MAX),
+        ("dragon_mesh_indexed", 0),
+    ] {
+        let meshes = vec![MeshPrimitive {
+            mesh: dragon_mesh(),
+            material: NO_MATERIAL,
+        }];
+        let mesh_bvh = Bvh::build_with_layout(Vec::new(), meshes, 4, indexed_min_triangles);
+        traversals(c, name, &mesh_bvh, &rays);
+    }
 
     // One ray against one triangle that it hits, through the shape interface
     let tri = &bvh.primitives[0].shape;

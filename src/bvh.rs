@@ -213,7 +213,7 @@ const LEAF_COST_PER_PRIM: f32 = 0.5;
 /// instead of copies of the vertices (40): such a mesh keeps its own arrays for shading, and
 /// with copies besides, its memory would peak above 64 bytes a triangle. Each leaf test then
 /// fetches the vertices from the mesh.
-const INDEXED_MIN_TRIANGLES: usize = 1 << 22;
+pub const INDEXED_MIN_TRIANGLES: usize = 1 << 22;
 /// SAH weight, in triangles, of a primitive that is not tested in a group of four: a
 /// sphere's or disk's test transforms the ray and solves with error bounds.
 const COSTLY_PRIM_WEIGHT: f32 = 8.0;
@@ -278,9 +278,12 @@ impl Bvh {
         Bvh::build_with_layout(primitives, meshes, max_prims_in_node, INDEXED_MIN_TRIANGLES)
     }
 
-    /// [`Bvh::build_with_meshes`], with meshes of per-vertex data kept as
-    /// [`LeafKind::Indexed`] from `indexed_min_triangles` triangles on.
-    fn build_with_layout(
+    /// [`Bvh::build_with_meshes`], with the leaf triangles of meshes of per-vertex data kept
+    /// as vertex indices instead of vertex copies from `indexed_min_triangles` triangles on
+    /// (`build_with_meshes` passes [`INDEXED_MIN_TRIANGLES`]); the hits are the same either
+    /// way.
+    #[must_use]
+    pub fn build_with_layout(
         primitives: Vec<Primitive>,
         meshes: Vec<MeshPrimitive>,
         max_prims_in_node: usize,
