@@ -75,13 +75,20 @@ impl IndexedGroup {
     /// The group's triangles with their vertices fetched from `p`, the mesh's positions.
     #[inline(always)]
     fn gather(&self, p: &[Vec3]) -> TriGroup {
+        const _: () = assert!(std::mem::size_of::<Vec3>() == 12);
+        // SAFETY: a `Vec3` is three `f32`s without padding (`repr(C)`, size checked above)
+        let coords = unsafe { std::slice::from_raw_parts(p.as_ptr().cast::<f32>(), 3 * p.len()) };
+        // A vertex and the next one's x in one load (the last vertex has no next one)
+        let load = |i: u32| {
+            let k = 3 * i as usize;
+            coords
+                .get(k..k + 4)
+                .map_or_else(|| p[i as usize].extend(0.0), Vec4::from_slice)
+        };
         let vertex = |j: usize| {
-            let [a, b, c, d] = self.v[j].map(|i| p[i as usize]);
-            [
-                Vec4::new(a.x, b.x, c.x, d.x),
-                Vec4::new(a.y, b.y, c.y, d.y),
-                Vec4::new(a.z, b.z, c.z, d.z),
-            ]
+            let [a, b, c, d] = self.v[j].map(load);
+            let lanes = glam::Mat4::from_cols(a, b, c, d).transpose();
+            [lanes.x_axis, lanes.y_axis, lanes.z_axis]
         };
         TriGroup {
             v: [vertex(0), vertex(1), vertex(2)],
