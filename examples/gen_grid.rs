@@ -1,8 +1,8 @@
 //! Writes the bumpy-grid scene of the README's scaling table: a binary PLY of about
 //! TRIANGLES triangles, with per-vertex normals when `--normals` is given, and a scene that
 //! renders it at 256x256 with 4 Halton samples and one point light:
-//! `cargo run --release --example gen_grid -- TRIANGLES OUT_DIR [--normals]`
-//! writes `OUT_DIR/grid.ply` and `OUT_DIR/grid.pbrt`.
+//! `cargo run --release --example gen_grid -- TRIANGLES OUT_DIR [--normals] [--uv]`
+//! writes `OUT_DIR/grid.ply` and `OUT_DIR/grid.pbrt` (`--uv` adds per-vertex uvs).
 
 use std::io::Write;
 use std::path::Path;
@@ -10,16 +10,17 @@ use std::path::Path;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let normals = args.iter().any(|a| a == "--normals");
+    let uv = args.iter().any(|a| a == "--uv");
     let mut plain = args.iter().filter(|a| !a.starts_with("--"));
     let (Some(tris), Some(out)) = (
         plain.next().and_then(|n| n.parse::<u64>().ok()),
         plain.next(),
     ) else {
-        eprintln!("usage: gen_grid TRIANGLES OUT_DIR [--normals]");
+        eprintln!("usage: gen_grid TRIANGLES OUT_DIR [--normals] [--uv]");
         std::process::exit(2);
     };
     let out = Path::new(out);
-    if let Err(e) = write_scene(tris, out, normals) {
+    if let Err(e) = write_scene(tris, out, normals, uv) {
         eprintln!("gen_grid: {}: {e}", out.display());
         std::process::exit(1);
     }
@@ -35,7 +36,7 @@ fn surface(x: f32, z: f32) -> (f32, [f32; 3]) {
     (y, [-dx / len, 1.0 / len, -dz / len])
 }
 
-fn write_scene(tris: u64, out: &Path, normals: bool) -> std::io::Result<()> {
+fn write_scene(tris: u64, out: &Path, normals: bool, uv: bool) -> std::io::Result<()> {
     std::fs::create_dir_all(out)?;
     // An n x n grid of cells, two triangles each
     let n = ((tris as f64 / 2.0).sqrt().ceil() as u64).max(1);
@@ -48,6 +49,9 @@ fn write_scene(tris: u64, out: &Path, normals: bool) -> std::io::Result<()> {
     writeln!(f, "property float x\nproperty float y\nproperty float z")?;
     if normals {
         writeln!(f, "property float nx\nproperty float ny\nproperty float nz")?;
+    }
+    if uv {
+        writeln!(f, "property float u\nproperty float v")?;
     }
     writeln!(f, "element face {}", 2 * n * n)?;
     writeln!(f, "property list uchar int vertex_indices\nend_header")?;
@@ -62,6 +66,10 @@ fn write_scene(tris: u64, out: &Path, normals: bool) -> std::io::Result<()> {
                 for v in nrm {
                     f.write_all(&v.to_le_bytes())?;
                 }
+            }
+            if uv {
+                f.write_all(&x.to_le_bytes())?;
+                f.write_all(&z.to_le_bytes())?;
             }
         }
     }
