@@ -47,7 +47,7 @@ impl TriGroup {
 }
 
 /// Up to four triangles of one mesh by their vertex indices, `v[vertex][i]` for primitive
-/// `prim[i]`: a quarter of a [`TriGroup`]'s size, for meshes too large to copy. Unused lanes
+/// `prim[i]`: two fifths of a [`TriGroup`]'s size, for meshes too large to copy. Unused lanes
 /// repeat lane 0's indices, so every index is one of the mesh's.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
