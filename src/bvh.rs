@@ -1457,6 +1457,18 @@ mod tests {
                 let o = Vec3::new(1.4 * u() - 0.2, 0.3 + u(), 1.4 * u() - 0.2);
                 let target = Vec3::new(u(), 0.05 * u(), u());
                 let mut ray = Ray::new(o, target - o);
+                if k % 3 == 0 {
+                    // Straight down onto a grid line: edges shared by two triangles, where
+                    // edge functions of exactly zero send the lanes to the f64 test
+                    let line = |v: f32| (v * 24.0).round() / 24.0;
+                    let (x, z) = (u(), u());
+                    let o = if k % 2 == 0 {
+                        Vec3::new(line(x), 1.0, z)
+                    } else {
+                        Vec3::new(line(x), 1.0, line(z))
+                    };
+                    ray = Ray::new(o, -Vec3::Y);
+                }
                 if k % 4 == 0 {
                     ray.t_max = 2.0 * u();
                 }
