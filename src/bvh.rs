@@ -327,12 +327,14 @@ impl Bvh {
         let build = Build {
             max_prims,
             costly: &costly,
+            page: page_size(),
         };
-        let count = build.recursive(&mut info, 0, 0, sparse, 0);
-        // Collected in place into the records' allocation (Rust reuses it), whose tail the
-        // shrink then returns, so the ids never sit beside all the records
-        let mut order: Vec<u32> = info.into_iter().map(|pi| pi.index).collect();
-        order.shrink_to_fit();
+        // Each leaf's ids go into `order` as it is made, and the records of every finished
+        // subtree are given back (see `release_records`), so the records shrink while the
+        // tree grows. Zeroed, so its pages become resident only as leaves fill them.
+        let mut order = vec![0u32; info.len()];
+        let count = build.recursive(&mut info, &mut order, 0, 0, sparse, 0);
+        drop(info);
         let mut nodes = Vec::with_capacity(count);
         close_gaps(sparse, 0, &mut nodes);
         drop(room);
@@ -874,6 +876,43 @@ struct Build<'a> {
     /// For the primitives (not mesh triangles) by id: whether it is not a triangle tested
     /// four at a time, and so costs [`COSTLY_PRIM_WEIGHT`] triangles in the SAH.
     costly: &'a [bool],
+    /// The system's memory page size in bytes (0 where records are not given back).
+    page: usize,
+}
+
+/// Subtrees of at least this many primitives give their records' memory back when done.
+const RELEASE_MIN_PRIMS: usize = 4096;
+
+/// The system's memory page size, or 0 where [`release_records`] keeps the memory.
+fn page_size() -> usize {
+    #[cfg(unix)]
+    {
+        // SAFETY: sysconf only reads a system constant
+        let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+        usize::try_from(page).unwrap_or(0)
+    }
+    #[cfg(not(unix))]
+    0
+}
+
+/// Gives the memory pages lying wholly inside `records` back to the system. Only for the
+/// records of a finished subtree, which nothing reads again: the pages would read as zeros.
+fn release_records(records: &mut [PrimInfo], page: usize) {
+    if page == 0 {
+        return;
+    }
+    let start = records.as_mut_ptr() as usize;
+    let end = start + std::mem::size_of_val(records);
+    let (lo, hi) = (start.next_multiple_of(page), end / page * page);
+    if hi > lo {
+        #[cfg(unix)]
+        // SAFETY: [lo, hi) is whole pages inside `records`, borrowed exclusively here. After
+        // MADV_DONTNEED the system gives them back and they read as zeros if touched again,
+        // which is a valid `PrimInfo` (plain numbers); the allocation itself stays mapped.
+        unsafe {
+            libc::madvise(lo as *mut libc::c_void, hi - lo, libc::MADV_DONTNEED);
+        }
+    }
 }
 
 impl Build<'_> {
@@ -895,6 +934,7 @@ impl Build<'_> {
     fn recursive(
         &self,
         info: &mut [PrimInfo],
+        order: &mut [u32],
         first: usize,
         depth: usize,
         nodes: &mut [LinearNode],
@@ -902,12 +942,18 @@ impl Build<'_> {
     ) -> usize {
         let max_prims = self.max_prims;
         let n = info.len();
+        let mut leaf = |info: &[PrimInfo], bounds| {
+            for (id, pi) in order.iter_mut().zip(info) {
+                *id = pi.index;
+            }
+            write_leaf(nodes, bounds, first, n)
+        };
         // Compute bounds of all primitives in BVH node
         let bounds = info
             .iter()
             .fold(Bounds3::EMPTY, |b, pi| b.union(&pi.bounds));
         if n == 1 {
-            return write_leaf(nodes, bounds, first, n);
+            return leaf(info, bounds);
         }
         // Compute bound of primitive centroids, choose split dimension dim
         let centroid_bounds = info
@@ -919,10 +965,10 @@ impl Build<'_> {
         let degenerate = extent.is_nan() || extent <= 0.0;
         if degenerate && n <= MAX_LEAF_PRIMS {
             // All centroids coincide: no split helps
-            return write_leaf(nodes, bounds, first, n);
+            return leaf(info, bounds);
         }
         if depth >= SAH_MAX_DEPTH && n <= max_prims {
-            return write_leaf(nodes, bounds, first, n);
+            return leaf(info, bounds);
         }
         let by_centroid =
             |a: &PrimInfo, b: &PrimInfo| a.centroid()[dim].total_cmp(&b.centroid()[dim]);
@@ -986,7 +1032,7 @@ impl Build<'_> {
                     mid
                 }
             } else {
-                return write_leaf(nodes, bounds, first, n);
+                return leaf(info, bounds);
             }
         };
 
@@ -999,29 +1045,33 @@ impl Build<'_> {
             kind: LeafKind::Refs,
         };
         let (left, right) = info.split_at_mut(mid);
-        if n >= PARALLEL_THRESHOLD {
+        let (left_order, right_order) = order.split_at_mut(mid);
+        let count = if n >= PARALLEL_THRESHOLD {
             // The first child's subtree gets all the room it could need, 2 mid - 1 nodes
             let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
             let second = at + 2 * mid;
             let (l, r) = rayon::join(
-                || self.recursive(left, first, depth + 1, left_nodes, at + 1),
-                || self.recursive(right, first + mid, depth + 1, right_nodes, second),
+                || self.recursive(left, left_order, first, depth + 1, left_nodes, at + 1),
+                || {
+                    let (o, d) = (right_order, depth + 1);
+                    self.recursive(right, o, first + mid, d, right_nodes, second)
+                },
             );
             nodes[0].offset = second as u32;
             1 + l + r
         } else {
-            let l = self.recursive(left, first, depth + 1, &mut nodes[1..], at + 1);
+            let l = self.recursive(left, left_order, first, depth + 1, &mut nodes[1..], at + 1);
             let second = 1 + l;
             nodes[0].offset = (at + second) as u32;
-            let r = self.recursive(
-                right,
-                first + mid,
-                depth + 1,
-                &mut nodes[second..],
-                at + second,
-            );
+            let (o, d) = (right_order, depth + 1);
+            let r = self.recursive(right, o, first + mid, d, &mut nodes[second..], at + second);
             1 + l + r
+        };
+        // The subtree's leaves hold its ids now: its records are dead
+        if n >= RELEASE_MIN_PRIMS {
+            release_records(info, self.page);
         }
+        count
     }
 }
 
@@ -1490,5 +1540,45 @@ mod tests {
                 "{hits} hits, {indexed_hits} on the large mesh"
             );
         }
+    }
+
+    /// Giving the records of finished subtrees back changes nothing: the tree and the leaf
+    /// order are those of a build that keeps them (so no released record is read again).
+    #[test]
+    fn released_records_are_never_read_again() {
+        let mut rng = crate::rng::Rng::new();
+        let records: Vec<PrimInfo> = (0..150_000u32)
+            .map(|index| {
+                let c = 100.0 * Vec3::new(rng.uniform_f32(), rng.uniform_f32(), rng.uniform_f32());
+                let b = Bounds3 {
+                    min: c,
+                    max: c + Vec3::splat(rng.uniform_f32()),
+                };
+                PrimInfo { bounds: b, index }
+            })
+            .collect();
+        assert!(page_size() > 0 || !cfg!(unix));
+        let built = |page: usize| {
+            let mut info = records.clone();
+            let mut order = vec![0u32; info.len()];
+            let mut room = SparseNodes::new(2 * info.len() - 1);
+            let sparse = room.nodes();
+            let build = Build {
+                max_prims: 8,
+                costly: &[],
+                page,
+            };
+            let count = build.recursive(&mut info, &mut order, 0, 0, sparse, 0);
+            let mut nodes = Vec::with_capacity(count);
+            close_gaps(sparse, 0, &mut nodes);
+            let nodes: Vec<_> = nodes
+                .iter()
+                .map(|n| (n.min, n.max, n.offset, n.n_prims, n.axis))
+                .collect();
+            (nodes, order)
+        };
+        let kept = built(0);
+        assert!(kept.0.len() > 20_000);
+        assert_eq!(built(page_size()), kept);
     }
 }
