@@ -330,7 +330,7 @@ impl Bvh {
             page: page_size(),
         };
         // Each leaf's ids go into `order` as it is made, and the records of every finished
-        // subtree are given back (see `release_records`), so the records shrink while the
+        // subtree are given back (see `release_pages`), so the records shrink while the
         // tree grows. Zeroed, so its pages become resident only as leaves fill them.
         let mut order = vec![0u32; info.len()];
         let count = build.recursive(&mut info, &mut order, 0, 0, sparse, 0);
@@ -370,7 +370,7 @@ impl Bvh {
     fn classify_leaves(
         &mut self,
         nodes: &mut [LinearNode],
-        order: Vec<u32>,
+        mut order: Vec<u32>,
         indexed_min_triangles: usize,
     ) -> PendingGroups {
         let mut mesh_in_refs = vec![false; self.meshes.len()];
@@ -427,6 +427,8 @@ impl Bvh {
                 }
             }
         }
+        // (Given back first: freed, a block this size may stay in the allocator's heap)
+        release_pages(&mut order, page_size());
         drop(order);
         self.refs = refs;
         // The meshes whose vertices will live in the groups alone give up their indices now
@@ -880,10 +882,15 @@ struct Build<'a> {
     page: usize,
 }
 
+/// Types of plain numbers, for which all-zero bytes are a valid value.
+trait Plain: Copy {}
+impl Plain for u32 {}
+impl Plain for PrimInfo {}
+
 /// Subtrees of at least this many primitives give their records' memory back when done.
 const RELEASE_MIN_PRIMS: usize = 4096;
 
-/// The system's memory page size, or 0 where [`release_records`] keeps the memory.
+/// The system's memory page size, or 0 where [`release_pages`] keeps the memory.
 fn page_size() -> usize {
     #[cfg(unix)]
     {
@@ -895,20 +902,20 @@ fn page_size() -> usize {
     0
 }
 
-/// Gives the memory pages lying wholly inside `records` back to the system. Only for the
-/// records of a finished subtree, which nothing reads again: the pages would read as zeros.
-fn release_records(records: &mut [PrimInfo], page: usize) {
+/// Gives the memory pages lying wholly inside `values` back to the system. Only for values
+/// nothing reads again (a finished subtree's records, say): the pages would read as zeros.
+fn release_pages<T: Plain>(values: &mut [T], page: usize) {
     if page == 0 {
         return;
     }
-    let start = records.as_mut_ptr() as usize;
-    let end = start + std::mem::size_of_val(records);
+    let start = values.as_mut_ptr() as usize;
+    let end = start + std::mem::size_of_val(values);
     let (lo, hi) = (start.next_multiple_of(page), end / page * page);
     if hi > lo {
         #[cfg(unix)]
-        // SAFETY: [lo, hi) is whole pages inside `records`, borrowed exclusively here. After
+        // SAFETY: [lo, hi) is whole pages inside `values`, borrowed exclusively here. After
         // MADV_DONTNEED the system gives them back and they read as zeros if touched again,
-        // which is a valid `PrimInfo` (plain numbers); the allocation itself stays mapped.
+        // which is a valid `T` (`Plain`); the allocation itself stays mapped.
         unsafe {
             libc::madvise(lo as *mut libc::c_void, hi - lo, libc::MADV_DONTNEED);
         }
@@ -1069,7 +1076,7 @@ impl Build<'_> {
         };
         // The subtree's leaves hold its ids now: its records are dead
         if n >= RELEASE_MIN_PRIMS {
-            release_records(info, self.page);
+            release_pages(info, self.page);
         }
         count
     }
