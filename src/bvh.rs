@@ -883,9 +883,14 @@ struct Build<'a> {
 }
 
 /// Types of plain numbers, for which all-zero bytes are a valid value.
-trait Plain: Copy {}
-impl Plain for u32 {}
-impl Plain for PrimInfo {}
+///
+/// # Safety
+/// Implementors must be valid with any bytes that are all zero.
+unsafe trait Plain: Copy {}
+// SAFETY: an integer
+unsafe impl Plain for u32 {}
+// SAFETY: six `f32`s and a `u32`
+unsafe impl Plain for PrimInfo {}
 
 /// Subtrees of at least this many primitives give their records' memory back when done.
 const RELEASE_MIN_PRIMS: usize = 4096;
