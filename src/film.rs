@@ -639,12 +639,57 @@ impl FilmTile {
         }
         let (nx, ny) = ((p1.x - p0.x) as usize, (p1.y - p0.y) as usize);
         debug_assert!(nx <= MAX_FOOTPRINT && ny <= MAX_FOOTPRINT);
-        // Most filters cover a few pixels; their offset tables fit in a small array, which is
-        // cheaper to set up than one sized for the widest filter.
+        // Filters of radius up to 2 cover a square of at most 4 pixels a side, fully unrolled
+        // in `splat_square`. Other filters cover a few pixels too; their offset tables fit
+        // in a small array, which is cheaper to set up than one sized for the widest filter.
+        if self.stats.is_none() && nx == ny {
+            match nx {
+                1 => return self.splat_square::<1>(p0, p_discrete, l, sample_weight),
+                2 => return self.splat_square::<2>(p0, p_discrete, l, sample_weight),
+                3 => return self.splat_square::<3>(p0, p_discrete, l, sample_weight),
+                4 => return self.splat_square::<4>(p0, p_discrete, l, sample_weight),
+                _ => {}
+            }
+        }
         if nx <= SMALL_FOOTPRINT && ny <= SMALL_FOOTPRINT {
             self.splat::<SMALL_FOOTPRINT>(p0, p1, p_discrete, l, sample_weight);
         } else {
             self.splat::<MAX_FOOTPRINT>(p0, p1, p_discrete, l, sample_weight);
+        }
+    }
+
+    /// [`FilmTile::splat`] for a footprint of `K` by `K` pixels from `p0`, with the same
+    /// arithmetic: the radiance times the sample weight (both 1 for the cameras there are),
+    /// then times the filter weight, as pbrt-v3 orders it.
+    #[inline(always)]
+    fn splat_square<const K: usize>(
+        &mut self,
+        p0: IVec2,
+        p_discrete: Vec2,
+        l: Vec3,
+        sample_weight: f32,
+    ) {
+        let table_w = FILTER_TABLE_WIDTH as f32;
+        let last = (FILTER_TABLE_WIDTH - 1) as f32;
+        let offsets = |first: i32, discrete: f32, inv_radius: f32| -> [usize; K] {
+            std::array::from_fn(|i| {
+                let f = ((first + i as i32) as f32 - discrete) * inv_radius * table_w;
+                f.abs().min(last) as usize
+            })
+        };
+        let ifx = offsets(p0.x, p_discrete.x, self.inv_filter_radius.x);
+        let ify = offsets(p0.y, p_discrete.y, self.inv_filter_radius.y);
+        let width = self.pixel_bounds.width() as usize;
+        let first = (p0.y - self.pixel_bounds.min.y) as usize * width
+            + (p0.x - self.pixel_bounds.min.x) as usize;
+        let lw = (l * sample_weight).extend(1.0);
+        let block = &mut self.pixels[first..first + (K - 1) * width + K];
+        for (j, &iy) in ify.iter().enumerate() {
+            let table_row = &self.filter_table[iy * FILTER_TABLE_WIDTH..][..FILTER_TABLE_WIDTH];
+            let row = &mut block[j * width..][..K];
+            for (pixel, &ix) in row.iter_mut().zip(&ifx) {
+                pixel.sums += lw * table_row[ix % FILTER_TABLE_WIDTH];
+            }
         }
     }
 
@@ -1085,5 +1130,56 @@ mod tests {
         let d = (hi - lo).length();
         assert!((d - 0.035).abs() < 1e-6);
         assert!((f.with_diagonal(50.0).diagonal() - 0.05).abs() < 1e-7);
+    }
+
+    /// The unrolled square footprints give every pixel the same sums, bit for bit, as the
+    /// general loop, for each filter size that takes them (and one that does not), samples
+    /// on pixel corners and at the tile's edges included.
+    #[test]
+    fn square_footprints_match_the_general_loop() {
+        let filters = [
+            Filter::boxed(Vec2::splat(0.5)),
+            Filter::triangle(Vec2::splat(1.0)),
+            Filter::triangle(Vec2::splat(1.5)),
+            Filter::gaussian(Vec2::splat(2.0), 2.0),
+            Filter::mitchell(Vec2::splat(2.0), 1.0 / 3.0, 1.0 / 3.0),
+            Filter::gaussian(Vec2::new(2.0, 1.0), 2.0),
+            Filter::sinc(Vec2::splat(4.0), 3.0),
+        ];
+        let mut rng = Lcg(7);
+        for filter in filters {
+            let r = filter.radius();
+            let square = r.x == r.y && r.x <= 2.0;
+            let f = film(64, filter);
+            let bounds = Bounds2i::new(IVec2::new(16, 32), IVec2::new(32, 48));
+            let (mut fast, mut general) = (f.tile(bounds), f.tile(bounds));
+            let mut squares = 0;
+            for k in 0..2000 {
+                let mut p = Vec2::new(16.0 + 16.0 * rng.next(), 32.0 + 16.0 * rng.next());
+                if k % 10 == 0 {
+                    p = p.floor() + Vec2::splat(0.5);
+                }
+                let l = Vec3::new(rng.next(), 2.0 * rng.next(), 0.3);
+                fast.add_sample(p, l, 1.0);
+                let pd = p - Vec2::splat(0.5);
+                let r = general.filter_radius;
+                let p0 = (pd - r).ceil().as_ivec2().max(general.pixel_bounds.min);
+                let p1 = ((pd + r).floor() + Vec2::ONE)
+                    .as_ivec2()
+                    .min(general.pixel_bounds.max);
+                squares += usize::from(p1.x - p0.x == p1.y - p0.y && p1.x - p0.x <= 4);
+                general.splat::<SMALL_FOOTPRINT>(p0, p1, pd, l, 1.0);
+            }
+            // (The wide sinc filter's footprints, 8 pixels a side, and the 4 by 2 ones of the
+            // uneven gaussian all take the general loop)
+            assert_eq!(squares > 0, square);
+            for (a, b) in fast.pixels.iter().zip(&general.pixels) {
+                assert_eq!(
+                    a.sums.to_array().map(f32::to_bits),
+                    b.sums.to_array().map(f32::to_bits)
+                );
+            }
+            assert!(fast.pixels.iter().any(|p| p.sums.w != 0.0));
+        }
     }
 }
