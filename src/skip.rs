@@ -30,7 +30,7 @@
 //! "Consumed" means the sampler's state advances exactly as if the value had been computed
 //! ([`crate::samplers::Sampler::skip_2d`]), so every later sample of the pixel is unchanged.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 use crate::camera::Camera;
 use crate::lights::{DiffuseAreaLight, Light};
@@ -176,13 +176,16 @@ pub enum LightReach {
     Point(Vec3),
     /// A direction towards the light (distant lights).
     Direction(Vec3),
-    /// An area light: points whose convex hull holds the whole light (a triangle's vertices or
-    /// the corners of a bounding box), and for a one-sided triangle the normal of the side it
-    /// emits on.
+    /// An area light: `count` points whose convex hull holds the whole light (a triangle's
+    /// vertices or the corners of a bounding box), and for a one-sided triangle the normal of
+    /// the side it emits on. The points are kept as lanes (see [`LightReach::area`]).
     Area {
-        hull: [Vec3; 8],
+        /// x, y and z of points 0-3 and 4-7, lanes past `count` repeating point 0.
+        lanes: [[Vec4; 3]; 2],
         count: u8,
         front: Option<Vec3>,
+        /// The largest coordinate magnitude of the points.
+        magnitude: f32,
     },
 }
 
@@ -192,6 +195,29 @@ pub enum LightReach {
 const MARGIN: f32 = 1e-4;
 
 impl LightReach {
+    /// The reach of an area light within the convex hull of `points` (one to eight), emitting
+    /// only on the side `front` points to, if given.
+    ///
+    /// # Panics
+    /// If `points` is empty or holds more than eight.
+    #[must_use]
+    pub fn area(points: &[Vec3], front: Option<Vec3>) -> LightReach {
+        assert!((1..=8).contains(&points.len()), "1 to 8 hull points");
+        let point = |i: usize| points.get(i).copied().unwrap_or(points[0]);
+        let lanes = [0, 4].map(|first| {
+            let axis = |a: usize| Vec4::from_array(std::array::from_fn(|k| point(first + k)[a]));
+            [axis(0), axis(1), axis(2)]
+        });
+        LightReach::Area {
+            lanes,
+            count: points.len() as u8,
+            front,
+            magnitude: points
+                .iter()
+                .fold(0.0f32, |m, v| m.max(v.abs().max_element())),
+        }
+    }
+
     fn of(light: &Light) -> LightReach {
         match light {
             Light::Point(l) => LightReach::Point(l.p_light),
@@ -221,20 +247,37 @@ impl LightReach {
             }
             // The same expression as BSDF::f's, so no margin is needed
             LightReach::Direction(w) => reflect_only && !reflects(w.dot(ng) * side),
-            LightReach::Area { hull, count, front } => {
-                let hull = &hull[..*count as usize];
-                let scale = MARGIN
-                    * hull
-                        .iter()
-                        .fold(p.abs(), |m, v| m.max(v.abs()))
-                        .max_element();
+            LightReach::Area {
+                lanes,
+                count,
+                front,
+                magnitude,
+            } => {
+                // Each point's test in a lane, with the scalar dot product's operations
+                let sets = &lanes[..usize::from(*count > 4) + 1];
+                let scale = MARGIN * p.abs().max_element().max(*magnitude);
+                let dot = |[x, y, z]: &[Vec4; 3], n: Vec3, sign: f32| {
+                    let (dx, dy, dz) = ((*x - p.x) * sign, (*y - p.y) * sign, (*z - p.z) * sign);
+                    dx * n.x + dy * n.y + dz * n.z
+                };
                 // Behind a one-sided light: it emits towards -wi only when n . (p - q) > 0
                 if let Some(n) = front {
-                    if hull.iter().all(|&v| n.dot(p - v) < -scale) {
+                    let limit = Vec4::splat(-scale);
+                    if sets.iter().all(|set| dot(set, *n, -1.0).cmplt(limit).all()) {
                         return true;
                     }
                 }
-                reflect_only && (side == 0.0 || hull.iter().all(|&v| below(v - p, ng, side, scale)))
+                // The light entirely below the tangent plane, on the other side from wo
+                reflect_only
+                    && (side == 0.0
+                        || sets.iter().all(|set| {
+                            let h = dot(set, ng, 1.0);
+                            if side > 0.0 {
+                                h.cmplt(Vec4::splat(-scale)).all()
+                            } else {
+                                h.cmpgt(Vec4::splat(scale)).all()
+                            }
+                        }))
             }
         }
     }
@@ -259,34 +302,23 @@ fn below(d: Vec3, ng: Vec3, side: f32, scale: f32) -> bool {
 }
 
 fn area_reach(al: &DiffuseAreaLight) -> LightReach {
-    let mut hull = [Vec3::ZERO; 8];
     if let Shape::Triangle(t) = &al.shape {
-        let p = t.mesh.vertices(t.index);
-        hull[..3].copy_from_slice(&p);
         let front = if al.two_sided {
             None
         } else {
             triangle_front(t)
         };
-        return LightReach::Area {
-            hull,
-            count: 3,
-            front,
-        };
+        return LightReach::area(&t.mesh.vertices(t.index), front);
     }
     let b = al.shape.world_bound();
-    for (i, c) in hull.iter_mut().enumerate() {
-        *c = Vec3::new(
+    let corners: [Vec3; 8] = std::array::from_fn(|i| {
+        Vec3::new(
             if i & 1 == 0 { b.min.x } else { b.max.x },
             if i & 2 == 0 { b.min.y } else { b.max.y },
             if i & 4 == 0 { b.min.z } else { b.max.z },
-        );
-    }
-    LightReach::Area {
-        hull,
-        count: 8,
-        front: None,
-    }
+        )
+    });
+    LightReach::area(&corners, None)
 }
 
 /// The normal a sampled point of triangle `t` gets (`Triangle::sample_area`), when it is the
@@ -338,13 +370,7 @@ mod tests {
     }
 
     fn area(hull: &[Vec3], front: Option<Vec3>) -> LightReach {
-        let mut h = [Vec3::ZERO; 8];
-        h[..hull.len()].copy_from_slice(hull);
-        LightReach::Area {
-            hull: h,
-            count: hull.len() as u8,
-            front,
-        }
+        LightReach::area(hull, front)
     }
 
     #[test]
@@ -377,5 +403,77 @@ mod tests {
         let d = LightReach::Direction(up);
         assert!(!d.unreachable(Vec3::ZERO, up, up, true));
         assert!(d.unreachable(Vec3::ZERO, up, -up, true));
+    }
+
+    /// The area test point by point, as it was written before the points went into lanes.
+    fn area_reference(
+        hull: &[Vec3],
+        front: Option<Vec3>,
+        p: Vec3,
+        ng: Vec3,
+        wo: Vec3,
+        reflect_only: bool,
+    ) -> bool {
+        let side = wo.dot(ng);
+        let scale = MARGIN
+            * hull
+                .iter()
+                .fold(p.abs(), |m, v| m.max(v.abs()))
+                .max_element();
+        if let Some(n) = front {
+            if hull.iter().all(|&v| n.dot(p - v) < -scale) {
+                return true;
+            }
+        }
+        reflect_only && (side == 0.0 || hull.iter().all(|&v| below(v - p, ng, side, scale)))
+    }
+
+    /// The lanes decide as the point-by-point test does, for triangles and boxes, one- and
+    /// two-sided, with points near the light's plane and normals in every direction.
+    #[test]
+    fn area_lanes_decide_as_points_do() {
+        let mut rng = crate::rng::Rng::new();
+        let mut u = || 4.0 * rng.uniform_f32() - 2.0;
+        let (mut culled, mut kept) = (0, 0);
+        for case in 0..20_000 {
+            let count = if case % 3 == 0 { 8 } else { 3 };
+            let lift = Vec3::new(u(), u(), u());
+            let hull: Vec<Vec3> = (0..count)
+                .map(|_| Vec3::new(u(), 0.2 * u(), u()) + lift)
+                .collect();
+            let plane = (hull[1] - hull[0]).cross(hull[2] - hull[0]).normalize();
+            let mut front = (case % 2 == 0).then(|| Vec3::new(u(), u(), u()).normalize());
+            // Some points in the light's plane, within rounding of its vertices,
+            // and some far out near its plane, where their own size sets the margin
+            let p = if case % 5 == 0 {
+                hull[0] + 1e-6 * Vec3::new(u(), u(), u())
+            } else if case % 5 == 1 {
+                front = Some(plane);
+                hull[0] + 100.0 * (hull[1] - hull[0]) - 0.005 * plane
+            } else {
+                Vec3::new(u(), u(), u())
+            };
+            let ng = Vec3::new(u(), u(), u()).normalize();
+            let wo = if case % 7 == 0 {
+                ng.cross(Vec3::X)
+            } else {
+                Vec3::new(u(), u(), u())
+            };
+            let reach = LightReach::area(&hull, front);
+            for reflect_only in [true, false] {
+                let got = reach.unreachable(p, ng, wo, reflect_only);
+                assert_eq!(
+                    got,
+                    area_reference(&hull, front, p, ng, wo, reflect_only),
+                    "{case}"
+                );
+                if got {
+                    culled += 1
+                } else {
+                    kept += 1
+                }
+            }
+        }
+        assert!(culled > 5000 && kept > 5000, "{culled} {kept}");
     }
 }
