@@ -1133,8 +1133,8 @@ mod tests {
     }
 
     /// The unrolled square footprints give every pixel the same sums, bit for bit, as the
-    /// general loop, for each filter size that takes them (and one that does not), samples
-    /// on pixel corners and at the tile's edges included.
+    /// general loop, for each filter size that takes them (and two that do not), samples at
+    /// pixel centres, whose footprints are a pixel wider, included.
     #[test]
     fn square_footprints_match_the_general_loop() {
         let filters = [
