@@ -327,12 +327,8 @@ impl Light {
                 })
             }
             Light::DiffuseArea(al) => {
-                let (p_shape, pdf) = al.shape.sample_cached(reference, u, &al.cache)?;
-                let to_light = p_shape.p - reference.p;
-                if pdf == 0.0 || to_light.length_squared() == 0.0 {
-                    return None;
-                }
-                let wi = to_light.normalize();
+                // (A coincident point has no direction; sample_cached returns None for it)
+                let (p_shape, pdf, wi) = al.shape.sample_cached(reference, u, &al.cache)?;
                 Some(LightLiSample {
                     li: al.l(&p_shape, -wi),
                     wi,

@@ -186,7 +186,8 @@ impl Shape {
     /// infinite. Spheres use cone sampling when `reference` is outside.
     #[must_use]
     pub fn sample(&self, reference: &Interaction, u: Vec2) -> Option<(Interaction, f32)> {
-        self.sample_cached(reference, u, &self.sample_cache())
+        let (it, pdf, _) = self.sample_cached(reference, u, &self.sample_cache())?;
+        Some((it, pdf))
     }
 
     /// What [`Shape::sample`] reads of the shape that is the same for every sample, for a
@@ -202,7 +203,9 @@ impl Shape {
         }
     }
 
-    /// [`Shape::sample`] with the shape's [`Shape::sample_cache`].
+    /// [`Shape::sample`] with the shape's [`Shape::sample_cache`], also giving the direction
+    /// from `reference` to the point, `(p - reference.p).normalize()` (which the area pdf's
+    /// conversion computes anyway).
     #[inline]
     #[must_use]
     pub fn sample_cached(
@@ -210,20 +213,29 @@ impl Shape {
         reference: &Interaction,
         u: Vec2,
         cache: &ShapeSampleCache,
-    ) -> Option<(Interaction, f32)> {
-        let (it, pdf) = match self {
-            Shape::Sphere(s) => s.sample_from(reference, u),
+    ) -> Option<(Interaction, f32, Vec3)> {
+        let (it, (pdf, wi)) = match self {
+            Shape::Sphere(s) => {
+                let (it, pdf) = s.sample_from(reference, u);
+                let to_it = it.p - reference.p;
+                if to_it.length_squared() == 0.0 {
+                    return None;
+                }
+                (it, (pdf, to_it.normalize()))
+            }
             Shape::Triangle(t) => {
                 let frame = cache.triangle.unwrap_or_else(|| t.sample_frame());
                 let (it, pdf) = t.sample_area_in(u, cache.area, &frame);
-                (it, area_to_solid_angle(reference, &it, pdf))
+                let converted = area_to_solid_angle_toward(reference, &it, pdf);
+                (it, converted)
             }
             Shape::Disk(_) => {
                 let (it, pdf) = self.sample_area(u);
-                (it, area_to_solid_angle(reference, &it, pdf))
+                let converted = area_to_solid_angle_toward(reference, &it, pdf);
+                (it, converted)
             }
         };
-        (pdf > 0.0 && pdf.is_finite()).then_some((it, pdf))
+        (pdf > 0.0 && pdf.is_finite()).then_some((it, pdf, wi))
     }
 
     /// Solid-angle pdf of sampling direction `wi` from `reference` (pbrt-v3 `Pdf(ref, wi)`).
@@ -257,16 +269,26 @@ impl Shape {
 /// The generic conversion of an area-measure pdf at `it` into solid angle at `reference`;
 /// 0 for a coincident point and for an infinite result (pbrt-v3 `Shape::Sample(ref, u)`).
 fn area_to_solid_angle(reference: &Interaction, it: &Interaction, pdf_area: f32) -> f32 {
+    area_to_solid_angle_toward(reference, it, pdf_area).0
+}
+
+/// [`area_to_solid_angle`] with the normalized direction from `reference` to `it` (zero for
+/// a coincident point).
+fn area_to_solid_angle_toward(
+    reference: &Interaction,
+    it: &Interaction,
+    pdf_area: f32,
+) -> (f32, Vec3) {
     let wi = it.p - reference.p;
     if wi.length_squared() == 0.0 {
-        return 0.0;
+        return (0.0, Vec3::ZERO);
     }
     let wi = wi.normalize();
     let pdf = pdf_area * reference.p.distance_squared(it.p) / it.n.dot(-wi).abs();
     if pdf.is_infinite() {
-        0.0
+        (0.0, wi)
     } else {
-        pdf
+        (pdf, wi)
     }
 }
 
