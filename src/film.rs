@@ -235,6 +235,15 @@ pub struct Film {
     stats: Option<Vec<PixelStats>>,
 }
 
+/// A pixel coordinate from `p`, which holds integers within a tile's bounds.
+#[inline(always)]
+fn to_pixel(p: Vec2) -> IVec2 {
+    debug_assert!(p.is_finite() && p.abs().max_element() <= (1 << 24) as f32);
+    // SAFETY: the caller's integers are finite and far inside i32's range (the film is at
+    // most MAX_RESOLUTION wide, its filter at most MAX_RADIUS), so the conversion is exact
+    unsafe { IVec2::new(p.x.to_int_unchecked::<i32>(), p.y.to_int_unchecked::<i32>()) }
+}
+
 /// pbrt's `RGBSpectrum::y()`: luminance with the sRGB/Rec.709 Y weights.
 #[must_use]
 pub fn luminance(l: Vec3) -> f32 {
@@ -623,17 +632,18 @@ impl FilmTile {
             l *= self.max_sample_luminance / y;
         }
 
-        // Compute sample's raster bounds
+        // Compute sample's raster bounds, clamped to the tile's in f32 (whose integer bounds
+        // are exact there): the same bounds as clamping after the conversion, where they
+        // overlap the tile, and an empty range where they do not
         let p_discrete = p_film - Vec2::splat(0.5);
         let r = self.filter_radius;
-        let p0 = (p_discrete - r)
-            .ceil()
-            .as_ivec2()
-            .max(self.pixel_bounds.min);
+        let (lo, hi) = (
+            self.pixel_bounds.min.as_vec2(),
+            self.pixel_bounds.max.as_vec2(),
+        );
         // (floor + 1 in f32: exact for any coordinate near the film, and cannot overflow)
-        let p1 = ((p_discrete + r).floor() + Vec2::ONE)
-            .as_ivec2()
-            .min(self.pixel_bounds.max);
+        let p0 = to_pixel((p_discrete - r).ceil().max(lo).min(hi));
+        let p1 = to_pixel(((p_discrete + r).floor() + Vec2::ONE).max(lo).min(hi));
         if p1.x <= p0.x || p1.y <= p0.y {
             return;
         }
@@ -674,7 +684,9 @@ impl FilmTile {
         let offsets = |first: i32, discrete: f32, inv_radius: f32| -> [usize; K] {
             std::array::from_fn(|i| {
                 let f = ((first + i as i32) as f32 - discrete) * inv_radius * table_w;
-                f.abs().min(last) as usize
+                // SAFETY: in [0, last] and not NaN (`f32::min` returns `last` for a NaN), so
+                // the truncation is exact
+                unsafe { f.abs().min(last).to_int_unchecked::<usize>() }
             })
         };
         let ifx = offsets(p0.x, p_discrete.x, self.inv_filter_radius.x);
@@ -1133,8 +1145,9 @@ mod tests {
     }
 
     /// The unrolled square footprints give every pixel the same sums, bit for bit, as the
-    /// general loop, for each filter size that takes them (and two that do not), samples at
-    /// pixel centres, whose footprints are a pixel wider, included.
+    /// general loop with the bounds computed as before (converted, then clamped), for each
+    /// filter size that takes them (and two that do not), samples at pixel centres, whose
+    /// footprints are a pixel wider, at the tile's edges and far off included.
     #[test]
     fn square_footprints_match_the_general_loop() {
         let filters = [
@@ -1148,16 +1161,18 @@ mod tests {
         ];
         let mut rng = Lcg(7);
         for filter in filters {
-            let r = filter.radius();
-            let square = r.x == r.y && r.x <= 2.0;
             let f = film(64, filter);
             let bounds = Bounds2i::new(IVec2::new(16, 32), IVec2::new(32, 48));
             let (mut fast, mut general) = (f.tile(bounds), f.tile(bounds));
             let mut squares = 0;
-            for k in 0..2000 {
-                let mut p = Vec2::new(16.0 + 16.0 * rng.next(), 32.0 + 16.0 * rng.next());
+            for k in 0..3000 {
+                // Around the tile too, where footprints are cut at its edges or miss it
+                let mut p = Vec2::new(8.0 + 32.0 * rng.next(), 24.0 + 32.0 * rng.next());
                 if k % 10 == 0 {
                     p = p.floor() + Vec2::splat(0.5);
+                }
+                if k % 500 == 7 {
+                    p = Vec2::new(1e30, -1e30) * (k % 2) as f32 - Vec2::new(1e30, 0.0);
                 }
                 let l = Vec3::new(rng.next(), 2.0 * rng.next(), 0.3);
                 fast.add_sample(p, l, 1.0);
@@ -1167,12 +1182,15 @@ mod tests {
                 let p1 = ((pd + r).floor() + Vec2::ONE)
                     .as_ivec2()
                     .min(general.pixel_bounds.max);
+                if p1.x <= p0.x || p1.y <= p0.y {
+                    continue;
+                }
                 squares += usize::from(p1.x - p0.x == p1.y - p0.y && p1.x - p0.x <= 4);
                 general.splat::<SMALL_FOOTPRINT>(p0, p1, pd, l, 1.0);
             }
             // (The wide sinc filter's footprints, 8 pixels a side, and the 4 by 2 ones of the
-            // uneven gaussian all take the general loop)
-            assert_eq!(squares > 0, square);
+            // uneven gaussian take the unrolled loops only where the tile's edges cut them)
+            assert!(squares > 0);
             for (a, b) in fast.pixels.iter().zip(&general.pixels) {
                 assert_eq!(
                     a.sums.to_array().map(f32::to_bits),
