@@ -399,6 +399,8 @@ pub struct Bsdf {
     pub ts: Vec3,
     bxdfs: [Option<Bxdf>; Bsdf::MAX_BXDFS],
     count: usize,
+    /// Whether every lobe is Lambertian, whose value does not depend on the directions.
+    lambertian: bool,
 }
 
 impl Bsdf {
@@ -428,6 +430,7 @@ impl Bsdf {
             ts: ts.into(),
             bxdfs: [None; Bsdf::MAX_BXDFS],
             count: 0,
+            lambertian: true,
         }
     }
 
@@ -439,6 +442,7 @@ impl Bsdf {
         assert!(self.count < Bsdf::MAX_BXDFS, "too many BxDFs in one BSDF");
         self.bxdfs[self.count] = Some(b);
         self.count += 1;
+        self.lambertian &= matches!(b, Bxdf::Lambertian { .. });
     }
 
     /// The lobes added so far.
@@ -484,13 +488,21 @@ impl Bsdf {
     /// Zero when `wo` lies in the shading tangent plane.
     #[must_use]
     pub fn f(&self, wo_world: Vec3, wi_world: Vec3, flags: BxdfType) -> Spectrum {
+        let reflect = |bsdf: &Bsdf| wi_world.dot(bsdf.ng) * wo_world.dot(bsdf.ng) > 0.0;
+        if self.lambertian {
+            // Lambertian lobes read neither direction: only whether wo is in the tangent plane
+            // (`world_to_local(wo).z`, the same dot product) matters
+            if wo_world.dot(self.ns) == 0.0 {
+                return Vec3::ZERO;
+            }
+            return self.f_local(Vec3::ZERO, Vec3::ZERO, reflect(self), flags);
+        }
         let wi = self.world_to_local(wi_world);
         let wo = self.world_to_local(wo_world);
         if wo.z == 0.0 {
             return Vec3::ZERO;
         }
-        let reflect = wi_world.dot(self.ng) * wo_world.dot(self.ng) > 0.0;
-        self.f_local(wo, wi, reflect, flags)
+        self.f_local(wo, wi, reflect(self), flags)
     }
 
     /// pbrt-v3 `BSDF::Sample_f`: picks a matching component with `u.x`, remaps it, samples.
@@ -608,4 +620,61 @@ fn shading_tangents(ns: Vec3A, dpdu: Vec3A) -> (Vec3A, Vec3A) {
     }
     let (s, t) = coordinate_system(ns.into());
     (s.into(), t.into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interaction::SurfaceInteraction;
+
+    /// A Lambertian BSDF's `f` equals the general evaluation through the local frame, bit
+    /// for bit, in every direction: reflection, transmission and grazing `wo` included.
+    #[test]
+    fn lambertian_f_skips_only_the_frame() {
+        let mut rng = crate::rng::Rng::new();
+        let mut u = || 2.0 * rng.uniform_f32() - 1.0;
+        let mut grazing = 0;
+        for case in 0..20_000 {
+            let mut si = SurfaceInteraction::default();
+            si.it.n = Vec3::new(u(), u(), u()).normalize();
+            si.shading.n = (si.it.n + 0.3 * Vec3::new(u(), u(), u())).normalize();
+            si.shading.dpdu = Vec3::new(u(), u(), u());
+            let mut bsdf = Bsdf::new(&si, 1.0);
+            bsdf.add(Bxdf::Lambertian {
+                r: Vec3::new(0.2, 0.5, 0.9),
+            });
+            if case % 3 == 0 {
+                bsdf.add(Bxdf::Lambertian {
+                    r: Vec3::new(0.1, 0.0, 0.3),
+                });
+            }
+            assert!(bsdf.lambertian);
+            let mut wo = Vec3::new(u(), u(), u()).normalize();
+            if case % 10 == 0 {
+                // In the shading tangent plane
+                wo = bsdf.ss;
+            }
+            let wi = Vec3::new(u(), u(), u()).normalize();
+            let (wo_local, wi_local) = (bsdf.world_to_local(wo), bsdf.world_to_local(wi));
+            grazing += usize::from(wo_local.z == 0.0);
+            for flags in [BxdfType::ALL, BxdfType::REFLECTION | BxdfType::DIFFUSE] {
+                let general = if wo_local.z == 0.0 {
+                    Vec3::ZERO
+                } else {
+                    let reflect = wi.dot(bsdf.ng) * wo.dot(bsdf.ng) > 0.0;
+                    bsdf.f_local(wo_local, wi_local, reflect, flags)
+                };
+                let f = bsdf.f(wo, wi, flags);
+                assert_eq!(
+                    f.to_array().map(f32::to_bits),
+                    general.to_array().map(f32::to_bits)
+                );
+            }
+        }
+        assert!(grazing > 0);
+        // Any other lobe takes the general evaluation
+        let mut b = Bsdf::new(&SurfaceInteraction::default(), 1.0);
+        b.add(Bxdf::oren_nayar(Vec3::ONE, 20.0));
+        assert!(!b.lambertian);
+    }
 }
