@@ -669,7 +669,7 @@ impl FilmTile {
     }
 
     /// [`FilmTile::splat`] for a footprint of `K` by `K` pixels from `p0`, with the same
-    /// arithmetic: the radiance times the sample weight (both 1 for the cameras there are),
+    /// arithmetic: the radiance times the sample weight (1 for every camera pbrt-rs has),
     /// then times the filter weight, as pbrt-v3 orders it.
     #[inline(always)]
     fn splat_square<const K: usize>(
