@@ -668,9 +668,10 @@ impl FilmTile {
         }
     }
 
-    /// [`FilmTile::splat`] for a footprint of `K` by `K` pixels from `p0`, with the same
-    /// arithmetic: the radiance times the sample weight (1 for every camera pbrt-rs has),
-    /// then times the filter weight, as pbrt-v3 orders it.
+    /// [`FilmTile::splat`] for a footprint of `K` by `K` pixels from `p0`: the radiance times
+    /// the sample weight, then times the filter weight, as pbrt-v3 orders it. (The general
+    /// loop multiplies the two weights first: the same bits while the sample weight is 1, as
+    /// it is for every camera pbrt-rs has.)
     #[inline(always)]
     fn splat_square<const K: usize>(
         &mut self,
