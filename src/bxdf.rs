@@ -488,21 +488,21 @@ impl Bsdf {
     /// Zero when `wo` lies in the shading tangent plane.
     #[must_use]
     pub fn f(&self, wo_world: Vec3, wi_world: Vec3, flags: BxdfType) -> Spectrum {
-        let reflect = |bsdf: &Bsdf| wi_world.dot(bsdf.ng) * wo_world.dot(bsdf.ng) > 0.0;
+        let reflect = wi_world.dot(self.ng) * wo_world.dot(self.ng) > 0.0;
         if self.lambertian {
             // Lambertian lobes read neither direction: only whether wo is in the tangent plane
             // (`world_to_local(wo).z`, the same dot product) matters
             if wo_world.dot(self.ns) == 0.0 {
                 return Vec3::ZERO;
             }
-            return self.f_local(Vec3::ZERO, Vec3::ZERO, reflect(self), flags);
+            return self.f_local(Vec3::ZERO, Vec3::ZERO, reflect, flags);
         }
         let wi = self.world_to_local(wi_world);
         let wo = self.world_to_local(wo_world);
         if wo.z == 0.0 {
             return Vec3::ZERO;
         }
-        self.f_local(wo, wi, reflect(self), flags)
+        self.f_local(wo, wi, reflect, flags)
     }
 
     /// pbrt-v3 `BSDF::Sample_f`: picks a matching component with `u.x`, remaps it, samples.

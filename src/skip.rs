@@ -369,10 +369,6 @@ mod tests {
         }
     }
 
-    fn area(hull: &[Vec3], front: Option<Vec3>) -> LightReach {
-        LightReach::area(hull, front)
-    }
-
     #[test]
     fn reach_tests_are_conservative() {
         // A downward-facing light square above the origin
@@ -381,7 +377,7 @@ mod tests {
             Vec3::new(1.0, 2.0, -1.0),
             Vec3::new(0.0, 2.0, 1.0),
         ];
-        let down = area(&light, Some(-Vec3::Y));
+        let down = LightReach::area(&light, Some(-Vec3::Y));
         let up = Vec3::Y;
         // A floor point facing up sees it; one facing down (seen from below) does not
         assert!(!down.unreachable(Vec3::ZERO, up, up, true));
