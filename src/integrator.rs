@@ -416,7 +416,7 @@ impl Whitted<'_> {
             let f = bsdf.f(wo, ls.wi, BxdfType::ALL);
             if !is_black(f) {
                 stats.shadow_rays += 1;
-                if ls.vis.unoccluded(&scene.bvh) {
+                if ls.vis.unoccluded(scene.shadow_bvh(skips.occluders)) {
                     l += f * ls.li * ls.wi.dot(n).abs() / ls.pdf;
                 }
             }

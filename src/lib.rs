@@ -20,6 +20,7 @@ pub mod lights;
 pub mod lowdiscrepancy;
 pub mod materials;
 pub mod mesh_io;
+pub mod occluders;
 pub mod rng;
 pub mod samplers;
 pub mod sampling;

@@ -55,7 +55,8 @@ struct Cli {
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     write_partial_images: Option<f64>,
     /// Turn off skipping of unused work (comma-separated: surface, specular, lights,
-    /// samples, tables, or all); the image is the same, only slower. For benchmarking.
+    /// samples, tables, occluders, or all); the image is the same, only slower. For
+    /// benchmarking.
     #[arg(long = "no-skip", value_name = "LIST", hide = true, value_parser = parse_skips)]
     no_skip: Option<Skips>,
     /// Accepted for pbrt-v3 compatibility; has no effect.

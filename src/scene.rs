@@ -1,7 +1,7 @@
 //! The scene a render reads: primitives in a BVH, lights, materials (pbrt-v3's `Scene`), and
 //! what the integrator needs besides (camera, sampler, film, Whitted settings).
 
-use crate::bvh::Bvh;
+use crate::bvh::{Bvh, MeshPrimitive, Primitive};
 use crate::camera::Camera;
 use crate::film::{Bounds2i, Film};
 use crate::geometry::{Bounds3, Ray};
@@ -9,7 +9,7 @@ use crate::interaction::SurfaceInteraction;
 use crate::lights::Light;
 use crate::materials::Material;
 use crate::samplers::Sampler;
-use crate::skip::{SceneNeeds, Skips};
+use crate::skip::{LightReach, SceneNeeds, Skips};
 
 /// Geometry, lights and materials.
 #[derive(Debug, Default)]
@@ -20,12 +20,25 @@ pub struct Scene {
     pub world_bound: Bounds3,
     /// Indices of lights whose [`Light::le`] can be non-zero (infinite lights).
     pub infinite_lights: Vec<usize>,
+    /// The primitives that can block a shadow ray, when that leaves out enough of `bvh`
+    /// (see [`crate::occluders`]).
+    pub occluders: Option<Bvh>,
 }
 
 impl Scene {
-    /// Builds the scene and lets each light see the world bounds (pbrt-v3 `Light::Preprocess`).
+    /// Builds the BVH of `prims` and `meshes` (and the [`Scene::occluders`] one) and lets
+    /// each light see the world bounds (pbrt-v3 `Light::Preprocess`).
     #[must_use]
-    pub fn new(bvh: Bvh, mut lights: Vec<Light>, materials: Vec<Material>) -> Scene {
+    pub fn new(
+        prims: Vec<Primitive>,
+        meshes: Vec<MeshPrimitive>,
+        mut lights: Vec<Light>,
+        materials: Vec<Material>,
+    ) -> Scene {
+        // The occluders come first: the scene's BVH gives up the meshes' positions
+        let reach: Vec<LightReach> = lights.iter().map(LightReach::of).collect();
+        let occluders = crate::occluders::occluders(&prims, &meshes, &reach);
+        let bvh = Bvh::build_with_meshes(prims, meshes, 4);
         let world_bound = bvh.world_bound();
         for light in &mut lights {
             light.preprocess(&world_bound);
@@ -42,6 +55,18 @@ impl Scene {
             materials,
             world_bound,
             infinite_lights,
+            occluders,
+        }
+    }
+
+    /// The BVH shadow rays are traced against: [`Scene::occluders`] if there is one and
+    /// `use_occluders`, else the whole scene's.
+    #[must_use]
+    #[inline]
+    pub fn shadow_bvh(&self, use_occluders: bool) -> &Bvh {
+        match &self.occluders {
+            Some(bvh) if use_occluders => bvh,
+            _ => &self.bvh,
         }
     }
 

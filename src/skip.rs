@@ -26,6 +26,9 @@
 //!   maxmindist) leave out the dimensions the render never reads: every 1D dimension after
 //!   the first (Whitted draws one 1D sample, the camera's time), and with `samples` the time
 //!   and lens dimensions too; their generator advances exactly as filling them would.
+//! - `occluders`: shadow rays are traced against [`crate::occluders`]'s BVH, which leaves
+//!   out the triangles no shadow ray can cross: those whose plane has the whole scene and
+//!   every light on one side.
 //!
 //! "Consumed" means the sampler's state advances exactly as if the value had been computed
 //! ([`crate::samplers::Sampler::skip_2d`]), so every later sample of the pixel is unchanged.
@@ -46,6 +49,7 @@ pub struct Skips {
     pub lights: bool,
     pub samples: bool,
     pub tables: bool,
+    pub occluders: bool,
 }
 
 impl Default for Skips {
@@ -62,6 +66,7 @@ impl Skips {
         lights: true,
         samples: true,
         tables: true,
+        occluders: true,
     };
     /// Every switch off: pbrt-v3's computation step by step.
     pub const NONE: Skips = Skips {
@@ -70,9 +75,17 @@ impl Skips {
         lights: false,
         samples: false,
         tables: false,
+        occluders: false,
     };
     /// The switches' names, as `--no-skip` takes them.
-    pub const NAMES: [&'static str; 5] = ["surface", "specular", "lights", "samples", "tables"];
+    pub const NAMES: [&'static str; 6] = [
+        "surface",
+        "specular",
+        "lights",
+        "samples",
+        "tables",
+        "occluders",
+    ];
 
     fn flag(&mut self, name: &str) -> Option<&mut bool> {
         match name {
@@ -81,6 +94,7 @@ impl Skips {
             "lights" => Some(&mut self.lights),
             "samples" => Some(&mut self.samples),
             "tables" => Some(&mut self.tables),
+            "occluders" => Some(&mut self.occluders),
             _ => None,
         }
     }
@@ -218,7 +232,20 @@ impl LightReach {
         }
     }
 
-    fn of(light: &Light) -> LightReach {
+    /// An area light's hull points (none for other lights).
+    pub fn hull_points(&self) -> impl Iterator<Item = Vec3> + '_ {
+        let (lanes, count) = match self {
+            LightReach::Area { lanes, count, .. } => (Some(lanes), usize::from(*count)),
+            _ => (None, 0),
+        };
+        (0..count).filter_map(move |i| {
+            let [x, y, z] = &lanes?[i / 4];
+            let k = i % 4;
+            Some(Vec3::new(x[k], y[k], z[k]))
+        })
+    }
+
+    pub(crate) fn of(light: &Light) -> LightReach {
         match light {
             Light::Point(l) => LightReach::Point(l.p_light),
             Light::Spot(l) => LightReach::Point(l.p_light),

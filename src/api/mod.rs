@@ -29,7 +29,7 @@ use pbrt_parser::{
     ActiveTransform, Diagnostic, Loc, ParamSet, ParserTarget, Severity, SpectrumValue,
 };
 
-use crate::bvh::{Bvh, MeshPrimitive, Primitive, NO_MATERIAL};
+use crate::bvh::{MeshPrimitive, Primitive, NO_MATERIAL};
 use crate::camera::{Camera, CameraParams};
 use crate::film::{Bounds2i, Film};
 use crate::filters::Filter;

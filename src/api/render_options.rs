@@ -121,9 +121,9 @@ impl SceneBuilder {
             return Err(self.diagnostics);
         }
         let Geometry { prims, meshes } = std::mem::take(&mut self.primitives);
-        let bvh = Bvh::build_with_meshes(prims, meshes, 4);
         let scene = Scene::new(
-            bvh,
+            prims,
+            meshes,
             std::mem::take(&mut self.lights),
             std::mem::take(&mut self.materials),
         );
