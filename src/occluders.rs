@@ -9,9 +9,13 @@
 //! shadow rays only; camera and reflection rays still see the whole scene.
 //!
 //! The sides are decided in `f64` on the `f32` vertices, with a tolerance that counts a
-//! point within a billionth of the plane's scale as on it. A shadow ray that starts on a
-//! culled triangle's plane leaves it away from the light's side, where that triangle's test
-//! would find `t <= 0` and reject it; one that ends on it stops `SHADOW_EPSILON` before it.
+//! point within a billionth of its distance to the triangle as on the plane. A shadow ray
+//! from a point on a culled triangle's plane (a point of that wall) is offset off it towards
+//! the light, so that the triangle's test would find `t <= 0` and reject it; one that ends on
+//! it stops `SHADOW_EPSILON` short. What is not covered is a hit point on another surface
+//! that rounds a few ulps past the plane, where that surface meets the wall: the whole
+//! scene's test might then find the wall at `t` within rounding of 0. The renders of the
+//! test scenes are bit for bit the same either way (`tests/skip.rs`).
 
 use std::sync::Arc;
 
@@ -27,17 +31,14 @@ use crate::skip::LightReach;
 /// rounds the test about a million times finer; `f32` coordinates are twenty times coarser.
 const ON_PLANE: f64 = 1e-9;
 
-/// At most this many point-against-plane tests (about 5 ms) for the triangles whose plane
+/// At most this many point-against-plane tests (about 2 ms) for the triangles whose plane
 /// cuts the scene's bounding box, which are tested against the scene's vertices.
-const VERTEX_TEST_BUDGET: usize = 1 << 20;
+const VERTEX_TEST_BUDGET: usize = 1 << 18;
 
-/// Scenes with more primitives than this get no [`occluders`] BVH: the tests would take
-/// tens of milliseconds, and a second BVH most of the first one's memory.
-pub const MAX_PRIMITIVES: usize = 1 << 20;
-
-/// An [`occluders`] BVH of up to this many primitives is built whatever it leaves out: a
-/// few walls can be most of the shadow rays' tests.
-pub const SMALL: usize = 1 << 16;
+/// Scenes with more primitives than this get no [`occluders`] BVH. The tests take about a
+/// millisecond per 10,000 triangles, and a scene of large meshes is mostly triangles too
+/// small to be a wall of the whole scene.
+pub const MAX_PRIMITIVES: usize = 1 << 16;
 
 /// Where the lights are, for the side tests.
 #[derive(Default)]
@@ -267,8 +268,7 @@ fn keep(
 }
 
 /// The BVH of the primitives that can block a shadow ray towards one of the lights whose
-/// reach is `reach`. `None` when it would leave nothing out, or more than [`SMALL`]
-/// primitives and under a quarter left out, or when the scene has more than
+/// reach is `reach`. `None` when it would leave nothing out or when the scene has more than
 /// [`MAX_PRIMITIVES`] primitives. The triangles it keeps are copied into one mesh of
 /// positions only; other shapes are kept as they are.
 #[must_use]
@@ -286,8 +286,7 @@ pub fn occluders(
         return None;
     }
     let kept = keep(prims, meshes, reach, VERTEX_TEST_BUDGET);
-    let kept_count = kept.shapes.len() + kept.triangles.len() / 3;
-    if kept.culled == 0 || (kept_count > SMALL && kept.culled * 4 < total) {
+    if kept.culled == 0 {
         return None;
     }
     let soup = TriangleMesh {
