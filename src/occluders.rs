@@ -9,13 +9,14 @@
 //! shadow rays only; camera and reflection rays still see the whole scene.
 //!
 //! The sides are decided in `f64` on the `f32` vertices, with a tolerance that counts a
-//! point within a billionth of its distance to the triangle as on the plane. A shadow ray
-//! from a point on a culled triangle's plane (a point of that wall) is offset off it towards
-//! the light, so that the triangle's test would find `t <= 0` and reject it; one that ends on
-//! it stops `SHADOW_EPSILON` short. What is not covered is a hit point on another surface
-//! that rounds a few ulps past the plane, where that surface meets the wall: the whole
-//! scene's test might then find the wall at `t` within rounding of 0. The renders of the
-//! test scenes are bit for bit the same either way (`tests/skip.rs`).
+//! point within 1e-7 of its distance to the triangle as on the plane (about one `f32` ulp):
+//! walls given in decimal text are planar only up to the rounding of their coordinates. A shadow
+//! ray from a point on a culled triangle's plane (a point of that wall) is offset off it
+//! towards the light, so that the triangle's test would find `t <= 0` and reject it; one
+//! that ends on it stops `SHADOW_EPSILON` short. What is not covered is a point within that
+//! tolerance past the plane, where another surface meets the wall: the whole scene's test
+//! might find the wall there at a `t` within rounding of 0. The renders of the test scenes
+//! are bit for bit the same either way (`tests/skip.rs`).
 
 use std::sync::Arc;
 
@@ -28,8 +29,10 @@ use crate::skip::LightReach;
 
 /// Relative tolerance of the side tests: a point whose distance to the plane is below this
 /// fraction of its distance to the triangle's first vertex counts as on the plane. `f64`
-/// rounds the test about a million times finer; `f32` coordinates are twenty times coarser.
-const ON_PLANE: f64 = 1e-9;
+/// rounds the test about a billion times finer; rounding a coordinate to `f32` moves it by
+/// up to 6e-8 of its magnitude. With 1e-6 a pixel of the original Cornell box changes
+/// (`tests/skip.rs`).
+const ON_PLANE: f64 = 1e-7;
 
 /// At most this many point-against-plane tests (about 2 ms) for the triangles whose plane
 /// cuts the scene's bounding box, which are tested against the scene's vertices.

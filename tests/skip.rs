@@ -125,6 +125,21 @@ fn real_scenes_with_normals_uvs_and_sphere_lights_are_exact() {
     );
 }
 
+/// The original Cornell box's walls are planar only up to the rounding of their coordinates,
+/// and its boxes stand on the floor: `occluders` counts points within 1e-7 of a plane as on
+/// it, and with 1e-6 a pixel of this crop (at the foot of the tall box) would change.
+#[test]
+fn occluders_leave_the_cornell_box_walls_out_exactly() {
+    assert_switches_exact(
+        "rs_pbrt-cornell_box",
+        load_cropped(
+            "scenes/real/rs_pbrt-cornell_box.pbrt",
+            None,
+            Some([0.42, 0.5, 0.75, 1.0]),
+        ),
+    );
+}
+
 /// Every light and material kind, a lens, and a mesh with N, S and uv.
 fn kitchen_sink(sampler: &str) -> String {
     format!(
