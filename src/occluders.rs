@@ -106,10 +106,12 @@ impl Plane {
     fn light_side(&self, lights: &LightSides) -> Option<i32> {
         let mut side = 0;
         let points = lights.points.iter().map(|&p| self.side(p));
+        // A parallel direction keeps a ray's distance to the plane. Only an exact zero counts:
+        // a ray towards a distant light runs twice the scene's radius, so a slight slope
+        // could take it across.
         let directions = lights.directions.iter().map(|&d| {
             let s = self.normal.dot(d);
-            // Parallel directions keep a ray's distance to the plane
-            if s * s <= self.scale * self.scale * d.length_squared() {
+            if s == 0.0 {
                 0
             } else {
                 s.signum() as i32
