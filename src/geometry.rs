@@ -144,6 +144,19 @@ impl Bounds3 {
         }
     }
 
+    /// The eight corners, corner `i` taking `max` on the axes of the set bits of `i`
+    /// (x: 1, y: 2, z: 4).
+    #[must_use]
+    pub fn corners(&self) -> [Vec3; 8] {
+        std::array::from_fn(|i| {
+            Vec3::new(
+                if i & 1 == 0 { self.min.x } else { self.max.x },
+                if i & 2 == 0 { self.min.y } else { self.max.y },
+                if i & 4 == 0 { self.min.z } else { self.max.z },
+            )
+        })
+    }
+
     #[must_use]
     pub fn union_point(&self, p: Vec3) -> Bounds3 {
         Bounds3 {
@@ -604,16 +617,9 @@ impl Transform {
     /// The bounding box of the transformed corners of `b`.
     #[must_use]
     pub fn bounds(&self, b: &Bounds3) -> Bounds3 {
-        let mut r = Bounds3::EMPTY;
-        for i in 0..8 {
-            let c = Vec3::new(
-                if i & 1 == 0 { b.min.x } else { b.max.x },
-                if i & 2 == 0 { b.min.y } else { b.max.y },
-                if i & 4 == 0 { b.min.z } else { b.max.z },
-            );
-            r = r.union_point(self.point(c));
-        }
-        r
+        b.corners()
+            .into_iter()
+            .fold(Bounds3::EMPTY, |r, c| r.union_point(self.point(c)))
     }
 }
 

@@ -150,15 +150,9 @@ impl Plane {
     }
 }
 
-/// The corners of `b`.
+/// The corners of `b`, in `f64`.
 fn corners(b: &Bounds3) -> [DVec3; 8] {
-    std::array::from_fn(|i| {
-        DVec3::new(
-            f64::from(if i & 1 == 0 { b.min.x } else { b.max.x }),
-            f64::from(if i & 2 == 0 { b.min.y } else { b.max.y }),
-            f64::from(if i & 4 == 0 { b.min.z } else { b.max.z }),
-        )
-    })
+    b.corners().map(|c| c.as_dvec3())
 }
 
 /// Every point of the scene's shapes lies in the convex hull of these: triangle vertices

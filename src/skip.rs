@@ -337,15 +337,7 @@ fn area_reach(al: &DiffuseAreaLight) -> LightReach {
         };
         return LightReach::area(&t.mesh.vertices(t.index), front);
     }
-    let b = al.shape.world_bound();
-    let corners: [Vec3; 8] = std::array::from_fn(|i| {
-        Vec3::new(
-            if i & 1 == 0 { b.min.x } else { b.max.x },
-            if i & 2 == 0 { b.min.y } else { b.max.y },
-            if i & 4 == 0 { b.min.z } else { b.max.z },
-        )
-    });
-    LightReach::area(&corners, None)
+    LightReach::area(&al.shape.world_bound().corners(), None)
 }
 
 /// The normal a sampled point of triangle `t` gets (`Triangle::sample_area`), when it is the
