@@ -186,8 +186,9 @@ struct Culler<'a> {
 impl Culler<'_> {
     fn culls(&mut self, vertices: [Vec3; 3]) -> bool {
         let Some(plane) = Plane::new(vertices) else {
-            // A degenerate triangle is never hit
-            return true;
+            // A triangle of collinear vertices has no plane; rounding in the ray's frame can
+            // still give it a sliver of area, so it is kept
+            return false;
         };
         let Some(side) = plane.light_side(&self.lights) else {
             return false;
