@@ -34,13 +34,15 @@ use crate::skip::LightReach;
 /// (`tests/skip.rs`).
 const ON_PLANE: f64 = 1e-7;
 
-/// At most this many point-against-plane tests (about 2 ms) for the triangles whose plane
-/// cuts the scene's bounding box, which are tested against the scene's vertices.
+/// At most this many point-against-plane tests (a few million instructions) for the
+/// triangles whose plane cuts the scene's bounding box, which are tested against the
+/// scene's vertices.
 const VERTEX_TEST_BUDGET: usize = 1 << 18;
 
-/// Scenes with more primitives than this get no [`occluders`] BVH. The tests take about a
-/// millisecond per 10,000 triangles, and a scene of large meshes is mostly triangles too
-/// small to be a wall of the whole scene.
+/// Scenes with more primitives than this get no [`occluders`] BVH. On the 100k-triangle
+/// dragon scenes the tests took 60-86M instructions, a fifth of their load, and left out
+/// only a few walls: a scene of large meshes is mostly triangles too small to be a wall of
+/// the whole scene.
 pub const MAX_PRIMITIVES: usize = 1 << 16;
 
 /// Where the lights are, for the side tests.
@@ -60,7 +62,9 @@ impl LightSides {
                 LightReach::Point(p) => sides.points.push(p.as_dvec3()),
                 LightReach::Direction(d) => sides.directions.push(d.as_dvec3()),
                 LightReach::Area { .. } => {
-                    sides.points.extend(r.hull_points().map(|p| p.as_dvec3()));
+                    sides
+                        .points
+                        .extend(r.hull_points().into_iter().map(|p| p.as_dvec3()));
                 }
             }
         }
@@ -68,7 +72,8 @@ impl LightSides {
     }
 }
 
-/// A triangle's plane, oriented by the side the lights are on.
+/// A triangle's plane, with its normal's length kept (unnormalized, so `side` needs no
+/// division).
 struct Plane {
     origin: DVec3,
     normal: DVec3,

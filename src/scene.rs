@@ -20,8 +20,9 @@ pub struct Scene {
     pub world_bound: Bounds3,
     /// Indices of lights whose [`Light::le`] can be non-zero (infinite lights).
     pub infinite_lights: Vec<usize>,
-    /// The primitives that can block a shadow ray, when that leaves out enough of `bvh`
-    /// (see [`crate::occluders`]).
+    /// The primitives that can block a shadow ray, when that leaves out some of `bvh` in a
+    /// scene of at most [`crate::occluders::MAX_PRIMITIVES`] primitives (see
+    /// [`crate::occluders`]).
     pub occluders: Option<Bvh>,
 }
 

@@ -233,16 +233,18 @@ impl LightReach {
     }
 
     /// An area light's hull points (none for other lights).
-    pub fn hull_points(&self) -> impl Iterator<Item = Vec3> + '_ {
-        let (lanes, count) = match self {
-            LightReach::Area { lanes, count, .. } => (Some(lanes), usize::from(*count)),
-            _ => (None, 0),
+    #[must_use]
+    pub fn hull_points(&self) -> Vec<Vec3> {
+        let LightReach::Area { lanes, count, .. } = self else {
+            return Vec::new();
         };
-        (0..count).filter_map(move |i| {
-            let [x, y, z] = &lanes?[i / 4];
-            let k = i % 4;
-            Some(Vec3::new(x[k], y[k], z[k]))
-        })
+        (0..usize::from(*count))
+            .map(|i| {
+                let [x, y, z] = &lanes[i / 4];
+                let k = i % 4;
+                Vec3::new(x[k], y[k], z[k])
+            })
+            .collect()
     }
 
     pub(crate) fn of(light: &Light) -> LightReach {
