@@ -393,10 +393,12 @@ pub struct Bsdf {
     pub ns: Vec3,
     /// Geometric normal, which decides reflection against transmission.
     pub ng: Vec3,
-    /// Shading tangent, the local `+x`.
-    pub ss: Vec3,
-    /// Shading bitangent `ns x ss`, the local `+y`.
-    pub ts: Vec3,
+    /// The shading `dpdu` the tangents are made from.
+    dpdu: Vec3,
+    /// The shading tangent `ss` (the local `+x`) and bitangent `ts = ns x ss` (`+y`), made
+    /// when a lobe that reads directions is added. A BSDF of Lambertian lobes only is
+    /// evaluated without them ([`Bsdf::f`]), so it makes them only when sampled or asked.
+    frame: Option<(Vec3, Vec3)>,
     bxdfs: [Option<Bxdf>; Bsdf::MAX_BXDFS],
     count: usize,
     /// Whether every lobe is Lambertian, whose value does not depend on the directions.
@@ -407,7 +409,7 @@ impl Bsdf {
     pub const MAX_BXDFS: usize = 2;
 
     /// An empty BSDF in the shading frame of `si` (`ss = normalize(shading.dpdu)`,
-    /// `ts = ns x ss`); never NaN even for degenerate frames.
+    /// `ts = ns x ss`, see [`Bsdf::frame`]); never NaN even for degenerate frames.
     ///
     /// A zero or non-finite shading normal falls back to the geometric one (and that to `+z`);
     /// a `dpdu` that is zero, non-finite or parallel to the normal is replaced by a tangent from
@@ -421,13 +423,12 @@ impl Bsdf {
             .or(ng_raw)
             .unwrap_or(Vec3A::Z);
         let ng = ng_raw.unwrap_or(ns);
-        let (ss, ts) = shading_tangents(ns, si.shading.dpdu.into());
         Bsdf {
             eta,
             ns: ns.into(),
             ng: ng.into(),
-            ss: ss.into(),
-            ts: ts.into(),
+            dpdu: si.shading.dpdu,
+            frame: None,
             bxdfs: [None; Bsdf::MAX_BXDFS],
             count: 0,
             lambertian: true,
@@ -443,6 +444,21 @@ impl Bsdf {
         self.bxdfs[self.count] = Some(b);
         self.count += 1;
         self.lambertian &= matches!(b, Bxdf::Lambertian { .. });
+        if !self.lambertian && self.frame.is_none() {
+            self.frame = Some(self.make_frame());
+        }
+    }
+
+    /// The shading tangent `ss` and bitangent `ts` (the local `+x` and `+y`).
+    #[must_use]
+    #[inline]
+    pub fn frame(&self) -> (Vec3, Vec3) {
+        self.frame.unwrap_or_else(|| self.make_frame())
+    }
+
+    fn make_frame(&self) -> (Vec3, Vec3) {
+        let (ss, ts) = shading_tangents(self.ns.into(), self.dpdu.into());
+        (ss.into(), ts.into())
     }
 
     /// The lobes added so far.
@@ -460,14 +476,14 @@ impl Bsdf {
     #[must_use]
     #[inline]
     pub fn world_to_local(&self, v: Vec3) -> Vec3 {
-        Vec3::new(v.dot(self.ss), v.dot(self.ts), v.dot(self.ns))
+        to_local(self.frame(), self.ns, v)
     }
 
     /// Local-frame vector in world space.
     #[must_use]
     #[inline]
     pub fn local_to_world(&self, v: Vec3) -> Vec3 {
-        self.ss * v.x + self.ts * v.y + self.ns * v.z
+        to_world(self.frame(), self.ns, v)
     }
 
     /// Sum over the lobes matching `flags` whose kind (reflection or transmission) agrees with
@@ -497,8 +513,9 @@ impl Bsdf {
             }
             return self.f_local(Vec3::ZERO, Vec3::ZERO, reflect, flags);
         }
-        let wi = self.world_to_local(wi_world);
-        let wo = self.world_to_local(wo_world);
+        let frame = self.frame();
+        let wi = to_local(frame, self.ns, wi_world);
+        let wo = to_local(frame, self.ns, wo_world);
         if wo.z == 0.0 {
             return Vec3::ZERO;
         }
@@ -527,7 +544,8 @@ impl Bsdf {
         );
 
         // Sample the chosen BxDF
-        let wo = self.world_to_local(wo_world);
+        let frame = self.frame();
+        let wo = to_local(frame, self.ns, wo_world);
         if wo.z == 0.0 {
             return None;
         }
@@ -536,7 +554,7 @@ impl Bsdf {
             return None;
         }
         let wi = s.wi;
-        let wi_world = self.local_to_world(wi);
+        let wi_world = to_world(frame, self.ns, wi);
         let specular = bxdf.bxdf_type().contains(BxdfType::SPECULAR);
 
         // Overall pdf over all matching BxDFs
@@ -566,8 +584,9 @@ impl Bsdf {
         if self.count == 0 {
             return 0.0;
         }
-        let wo = self.world_to_local(wo_world);
-        let wi = self.world_to_local(wi_world);
+        let frame = self.frame();
+        let wo = to_local(frame, self.ns, wo_world);
+        let wi = to_local(frame, self.ns, wi_world);
         if wo.z == 0.0 {
             return 0.0;
         }
@@ -599,6 +618,18 @@ impl Bsdf {
                 Bxdf::SpecularTransmission { t, .. } => is_black(*t),
             })
     }
+}
+
+/// `v` in the local frame of tangents `(ss, ts)` and normal `ns`.
+#[inline]
+fn to_local((ss, ts): (Vec3, Vec3), ns: Vec3, v: Vec3) -> Vec3 {
+    Vec3::new(v.dot(ss), v.dot(ts), v.dot(ns))
+}
+
+/// The local-frame `v` in world space, for tangents `(ss, ts)` and normal `ns`.
+#[inline]
+fn to_world((ss, ts): (Vec3, Vec3), ns: Vec3, v: Vec3) -> Vec3 {
+    ss * v.x + ts * v.y + ns * v.z
 }
 
 /// The tangent frame `(ss, ts)` around the unit normal `ns` from the shading `dpdu`.
@@ -652,7 +683,7 @@ mod tests {
             let mut wo = Vec3::new(u(), u(), u()).normalize();
             if case % 10 == 0 {
                 // In the shading tangent plane
-                wo = bsdf.ss;
+                wo = bsdf.frame().0;
             }
             let wi = Vec3::new(u(), u(), u()).normalize();
             let (wo_local, wi_local) = (bsdf.world_to_local(wo), bsdf.world_to_local(wi));

@@ -799,21 +799,21 @@ fn bsdf_frame_is_never_nan() {
     for (n, dpdu) in cases {
         let si = surface(n, dpdu);
         let bsdf = Bsdf::new(&si, 1.0);
-        for v in [bsdf.ss, bsdf.ts, bsdf.ns] {
+        let (ss, ts) = bsdf.frame();
+        for v in [ss, ts, bsdf.ns] {
             assert!(v.is_finite(), "{n:?} {dpdu:?}: {bsdf:?}");
             assert!((v.length() - 1.0).abs() < 1e-4, "{n:?} {dpdu:?}: {bsdf:?}");
         }
-        assert!(bsdf.ss.dot(bsdf.ns).abs() < 1e-4);
-        assert!(bsdf.ts.dot(bsdf.ns).abs() < 1e-4);
-        assert!(bsdf.ss.dot(bsdf.ts).abs() < 1e-4);
+        assert!(ss.dot(bsdf.ns).abs() < 1e-4);
+        assert!(ts.dot(bsdf.ns).abs() < 1e-4);
+        assert!(ss.dot(ts).abs() < 1e-4);
         // Round trip
         let w = Vec3::new(0.2, -0.5, 0.7);
         assert_vec_close(bsdf.local_to_world(bsdf.world_to_local(w)), w, 1e-5);
     }
     // pbrt-v3's frame is kept when dpdu is already tangent
     let bsdf = Bsdf::new(&surface(Vec3::Z, Vec3::new(0.0, 2.0, 0.0)), 1.0);
-    assert_eq!(bsdf.ss, Vec3::Y);
-    assert_eq!(bsdf.ts, Vec3::Z.cross(Vec3::Y));
+    assert_eq!(bsdf.frame(), (Vec3::Y, Vec3::Z.cross(Vec3::Y)));
     // A zero shading normal (degenerate dpdu x dpdv) falls back to the geometric one
     let mut si = surface(Vec3::Z, Vec3::X);
     si.shading.n = Vec3::splat(f32::NAN);
@@ -822,5 +822,5 @@ fn bsdf_frame_is_never_nan() {
     let mut si = surface(Vec3::ZERO, Vec3::ZERO);
     si.shading.n = Vec3::ZERO;
     let bsdf = Bsdf::new(&si, 1.0);
-    assert!(bsdf.ns.is_finite() && bsdf.ss.is_finite() && bsdf.ts.is_finite());
+    assert!(bsdf.ns.is_finite() && bsdf.frame().0.is_finite() && bsdf.frame().1.is_finite());
 }
