@@ -507,14 +507,22 @@ impl Bvh {
     /// The primitive with id `id`.
     #[inline]
     fn prim(&self, id: u32) -> Prim<'_> {
+        self.prim_with_material(id).0
+    }
+
+    /// Primitive `id` and its material (see [`Bvh::material`]), found together.
+    #[inline]
+    fn prim_with_material(&self, id: u32) -> (Prim<'_>, u32) {
         match self.primitives.get(id as usize) {
-            Some(p) => Prim::One(p),
+            Some(p) => (Prim::One(p), p.material),
             None => {
                 let m = self.mesh_of(id);
-                Prim::MeshTriangle(Triangle {
-                    mesh: &*self.meshes[m].mesh,
+                let mesh = &self.meshes[m];
+                let triangle = Triangle {
+                    mesh: &*mesh.mesh,
                     index: id - self.mesh_first[m],
-                })
+                };
+                (Prim::MeshTriangle(triangle), mesh.material)
             }
         }
     }
@@ -556,8 +564,9 @@ impl Bvh {
         }
     }
 
-    /// Closest hit; on a hit `ray.t_max` becomes its distance and `SurfaceInteraction::prim`
-    /// is the primitive's id (see [`Bvh::build_with_meshes`]).
+    /// Closest hit; on a hit `ray.t_max` becomes its distance, `SurfaceInteraction::prim`
+    /// is the primitive's id (see [`Bvh::build_with_meshes`]) and
+    /// `SurfaceInteraction::material` its material.
     pub fn intersect(&self, ray: &mut Ray) -> Option<SurfaceInteraction> {
         self.intersect_with(ray, false)
     }
@@ -603,15 +612,17 @@ impl Bvh {
             false
         });
         let (prim, hit, in_group) = best?;
+        let (shape, material) = self.prim_with_material(prim);
         let mut si = match in_group {
             // Shaded from the group's copy of the vertices (the mesh may have none left)
             Some((group, lane)) => {
                 let p = self.groups[group].vertices(lane);
-                self.prim(prim).grouped_interaction(p, ray, &hit, lean)
+                shape.grouped_interaction(p, ray, &hit, lean)
             }
-            None => self.prim(prim).interaction(ray, &hit, lean),
+            None => shape.interaction(ray, &hit, lean),
         };
         si.prim = prim;
+        si.material = material;
         Some(si)
     }
 
@@ -1514,7 +1525,7 @@ mod tests {
             assert!(indexed.groups.len() < copied.groups.len());
             let mut rng = crate::rng::Rng::new();
             let mut u = || rng.uniform_f32();
-            let (mut hits, mut indexed_hits) = (0, 0);
+            let (mut hits, mut indexed_hits, mut materials_hit) = (0, 0, 0u32);
             for k in 0..4000 {
                 let o = Vec3::new(1.4 * u() - 0.2, 0.3 + u(), 1.4 * u() - 0.2);
                 let target = Vec3::new(u(), 0.05 * u(), u());
@@ -1545,11 +1556,20 @@ mod tests {
                     let first = indexed.mesh_first[0];
                     indexed_hits += usize::from((first..first + 1152).contains(&si.prim));
                     assert_eq!(copied.material(si.prim), indexed.material(si.prim));
+                    // The hit carries its primitive's material
+                    assert_eq!(si.material, indexed.material(si.prim));
+                    materials_hit |= 1 << si.material;
                 }
             }
             assert!(
                 indexed_hits > 1000,
                 "{hits} hits, {indexed_hits} on the large mesh"
+            );
+            // (The loose triangle, material 3, is a copy of the first mesh's triangle 17,
+            // which is reached first and keeps the hits)
+            assert_eq!(
+                materials_hit, 0b10110,
+                "the meshes' and the sphere's materials hit"
             );
         }
     }

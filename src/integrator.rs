@@ -363,7 +363,7 @@ impl Whitted<'_> {
         let mut passes = 0;
         let mut hit = scene.intersect_with(&mut ray_here, lean);
         while let Some(h) = &hit {
-            if scene.bvh.material(h.prim) != NO_MATERIAL {
+            if h.material != NO_MATERIAL {
                 break;
             }
             ray_here = h.spawn_ray(ray_here.d);
@@ -380,7 +380,7 @@ impl Whitted<'_> {
             }
             return l;
         };
-        let material = &scene.materials[scene.bvh.material(si.prim) as usize];
+        let material = &scene.materials[si.material as usize];
         let bsdf = material.compute_bsdf(si, TransportMode::Radiance);
         let wo = si.it.wo;
         let n = si.shading.n;

@@ -95,6 +95,9 @@ pub struct SurfaceInteraction {
     pub shading: Shading,
     /// Index of the primitive hit, set by the BVH.
     pub prim: u32,
+    /// The material of the primitive hit (an index into the scene's materials, or
+    /// `bvh::NO_MATERIAL`), set by the BVH with `prim`.
+    pub material: u32,
 }
 
 impl SurfaceInteraction {
@@ -140,6 +143,7 @@ impl SurfaceInteraction {
                 dndv,
             },
             prim: 0,
+            material: 0,
         }
     }
 

@@ -323,5 +323,6 @@ fn transform_interaction(t: &Transform, si: &SurfaceInteraction, lean: bool) -> 
             dndv: normal_derivative(si.shading.dndv),
         },
         prim: si.prim,
+        material: si.material,
     }
 }

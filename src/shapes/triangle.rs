@@ -494,6 +494,7 @@ fn interaction_at(
                 dndv: Vec3::ZERO,
             },
             prim: 0,
+            material: 0,
         }
     } else {
         // Interpolate (u,v) parametric coordinates and fill in the interaction
