@@ -335,40 +335,11 @@ fn area_reach(al: &DiffuseAreaLight) -> LightReach {
         let front = if al.two_sided {
             None
         } else {
-            triangle_front(t)
+            t.sample_frame().front
         };
         return LightReach::area(&t.mesh.vertices(t.index), front);
     }
     LightReach::area(&al.shape.world_bound().corners(), None)
-}
-
-/// The normal a sampled point of triangle `t` gets (`Triangle::sample_area`), when it is the
-/// same all over the triangle: always without vertex normals, and with them when all three
-/// are clearly on one side of the face.
-fn triangle_front(t: &crate::shapes::Triangle) -> Option<Vec3> {
-    let mesh = &t.mesh;
-    let [p0, p1, p2] = mesh.vertices(t.index);
-    let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
-    if n == Vec3::ZERO {
-        return None;
-    }
-    match &mesh.n {
-        Some(mn) => {
-            let v = mesh.vertex_indices(t.index);
-            let ns = [mn[v[0]], mn[v[1]], mn[v[2]]];
-            let big = ns.iter().map(|m| m.length()).fold(0.0, f32::max);
-            let margin = 1e-3 * big;
-            if ns.iter().all(|m| n.dot(*m) > margin) {
-                Some(n)
-            } else if ns.iter().all(|m| n.dot(*m) < -margin) {
-                Some(-n)
-            } else {
-                None
-            }
-        }
-        None if mesh.reverse_orientation ^ mesh.transform_swaps_handedness => Some(-n),
-        None => Some(n),
-    }
 }
 
 #[cfg(test)]

@@ -244,9 +244,46 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
     #[must_use]
     pub fn sample_frame(&self) -> TriangleSampleFrame {
         let p = self.mesh.vertices(self.index);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
         TriangleSampleFrame {
             p,
-            n: (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero(),
+            n,
+            front: self.sample_front(n),
+        }
+    }
+
+    /// The normal every sampled point of the triangle gets, given its geometric normal `n`,
+    /// when it is the same all over the triangle: always without vertex normals (`n`, or
+    /// `-n` for a reversed orientation), and with them when all three are clearly on one
+    /// side of the face.
+    ///
+    /// With vertex normals a sample's normal is `n` turned to the side of the normals
+    /// interpolated at the sample. Each vertex normal `m` here has `n . m` beyond `1e-3`
+    /// times the longest one's length, so every `m` is at least that long, and the
+    /// interpolated normal's `f32` dot product with `n` keeps the sign of those three: the
+    /// barycentrics sum to one and none is below about `-2^-23`, and the rounding of the
+    /// interpolation and the product is some `1e-6` of the longest length.
+    fn sample_front(&self, n: Vec3) -> Option<Vec3> {
+        let mesh = &*self.mesh;
+        if n == Vec3::ZERO {
+            return None;
+        }
+        match &mesh.n {
+            Some(mn) => {
+                let v = mesh.vertex_indices(self.index);
+                let ns = [mn[v[0]], mn[v[1]], mn[v[2]]];
+                let big = ns.iter().map(|m| m.length()).fold(0.0, f32::max);
+                let margin = 1e-3 * big;
+                if ns.iter().all(|m| n.dot(*m) > margin) {
+                    Some(n)
+                } else if ns.iter().all(|m| n.dot(*m) < -margin) {
+                    Some(-n)
+                } else {
+                    None
+                }
+            }
+            None if mesh.reverse_orientation ^ mesh.transform_swaps_handedness => Some(-n),
+            None => Some(n),
         }
     }
 
@@ -264,14 +301,18 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         let b2 = 1.0 - b.x - b.y;
         let p = b.x * p0 + b.y * p1 + b2 * p2;
         // Compute surface normal for sampled point on triangle
-        let mut n = frame.n;
-        if let Some(mn) = &mesh.n {
-            let v = mesh.vertex_indices(self.index);
-            let ns = b.x * mn[v[0]] + b.y * mn[v[1]] + b2 * mn[v[2]];
-            n = face_forward(n, ns);
-        } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
-            n = -n;
-        }
+        let n = frame.front.unwrap_or_else(|| {
+            let n = frame.n;
+            if let Some(mn) = &mesh.n {
+                let v = mesh.vertex_indices(self.index);
+                let ns = b.x * mn[v[0]] + b.y * mn[v[1]] + b2 * mn[v[2]];
+                face_forward(n, ns)
+            } else if mesh.reverse_orientation ^ mesh.transform_swaps_handedness {
+                -n
+            } else {
+                n
+            }
+        });
         // Compute error bounds for sampled point on triangle
         let p_abs_sum = (b.x * p0).abs() + (b.y * p1).abs() + (b2 * p2).abs();
         let it = Interaction {
@@ -291,6 +332,8 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
 pub struct TriangleSampleFrame {
     p: [Vec3; 3],
     n: Vec3,
+    /// The normal of every sample, when it does not depend on where the sample lies.
+    pub front: Option<Vec3>,
 }
 
 /// The per-ray part of the watertight test: the permutation that makes the ray direction's
@@ -592,4 +635,95 @@ fn interaction_at(
         si.shading.n = -si.shading.n;
     }
     si
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Transform;
+    use crate::rng::Rng;
+    use std::sync::Arc;
+
+    /// A sample's normal taken from the frame's `front` is bit for bit the one interpolated
+    /// at the sample, for triangles whose vertex normals lie clearly on one side, near the
+    /// margin, on both sides, far apart in length, or are absent (either orientation).
+    #[test]
+    fn a_fixed_sample_normal_is_the_interpolated_one() {
+        let mut rng = Rng::new();
+        let mut u = || 2.0 * rng.uniform_f32() - 1.0;
+        let (mut fixed, mut varying) = (0, 0);
+        for case in 0..3000 {
+            let p: Vec<Vec3> = (0..3).map(|_| Vec3::new(u(), u(), u()) * 10.0).collect();
+            let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+            let normals = match case % 5 {
+                // No vertex normals
+                0 => None,
+                // Around the face normal or its opposite, of lengths up to 300 apart
+                1 | 2 => {
+                    let sign = if case % 2 == 0 { 1.0 } else { -1.0 };
+                    let lens = [1.0, 0.3 + u().abs(), 10f32.powf(2.5 * u())];
+                    Some(
+                        lens.iter()
+                            .map(|&l| (sign * face + 0.9 * Vec3::new(u(), u(), u())) * l)
+                            .collect(),
+                    )
+                }
+                // Almost in the face's plane: near the margin on either side, or within
+                // rounding of the plane, all on the same side
+                3 => {
+                    let t = face.any_orthonormal_vector();
+                    let tilt = if case % 2 == 0 {
+                        1e-3 * (1.0 + 0.2 * u())
+                    } else {
+                        1e-7 * (1.0 + 0.9 * u())
+                    };
+                    Some(
+                        (0..3)
+                            .map(|_| {
+                                (t + 0.5 * u() * face.cross(t)) * (1.0 + 0.1 * u()) + face * tilt
+                            })
+                            .collect(),
+                    )
+                }
+                // Anything, mixed sides included
+                _ => Some((0..3).map(|_| Vec3::new(u(), u(), u())).collect()),
+            };
+            let mesh = Arc::new(TriangleMesh::new(
+                &Transform::IDENTITY,
+                case % 7 == 0,
+                vec![0, 1, 2],
+                p,
+                normals,
+                None,
+                None,
+            ));
+            let t = Triangle { mesh, index: 0 };
+            let frame = t.sample_frame();
+            let Some(front) = frame.front else {
+                varying += 1;
+                continue;
+            };
+            fixed += 1;
+            let free = TriangleSampleFrame {
+                front: None,
+                ..frame
+            };
+            for _ in 0..200 {
+                let s = Vec2::new(u().abs().min(ONE_MINUS), u().abs().min(ONE_MINUS));
+                let (a, _) = t.sample_area_in(s, t.area(), &frame);
+                let (b, _) = t.sample_area_in(s, t.area(), &free);
+                assert_eq!(
+                    a.n.to_array().map(f32::to_bits),
+                    b.n.to_array().map(f32::to_bits)
+                );
+                assert_eq!(a.n, front);
+            }
+        }
+        assert!(
+            fixed > 1500 && varying > 300,
+            "{fixed} fixed, {varying} varying"
+        );
+    }
+
+    const ONE_MINUS: f32 = crate::rng::ONE_MINUS_EPSILON;
 }
