@@ -439,6 +439,7 @@ impl Bsdf {
     ///
     /// # Panics
     /// When [`Bsdf::MAX_BXDFS`] lobes are already present (a material bug, not user input).
+    #[inline(always)]
     pub fn add(&mut self, b: Bxdf) {
         assert!(self.count < Bsdf::MAX_BXDFS, "too many BxDFs in one BSDF");
         self.bxdfs[self.count] = Some(b);

@@ -224,8 +224,16 @@ impl Shape {
                 (it, (pdf, to_it.normalize()))
             }
             Shape::Triangle(t) => {
-                let frame = cache.triangle.unwrap_or_else(|| t.sample_frame());
-                let (it, pdf) = t.sample_area_in(u, cache.area, &frame);
+                // (By reference: a copy of the cached frame would be read back at once)
+                let computed;
+                let frame = match &cache.triangle {
+                    Some(frame) => frame,
+                    None => {
+                        computed = t.sample_frame();
+                        &computed
+                    }
+                };
+                let (it, pdf) = t.sample_area_in(u, cache.area, frame);
                 let converted = area_to_solid_angle_toward(reference, &it, pdf);
                 (it, converted)
             }
