@@ -476,6 +476,7 @@ impl Film {
             filter_radius: r,
             inv_filter_radius: Vec2::new(1.0 / r.x, 1.0 / r.y),
             filter_table: self.filter_table,
+            uniform_weight: uniform_weight(&self.filter_table),
             max_sample_luminance: self.max_sample_luminance,
             pixels: vec![TilePixel::default(); n],
             stats: self.stats.as_ref().map(|_| vec![PixelStats::default(); n]),
@@ -596,6 +597,15 @@ impl Film {
     }
 }
 
+/// The value of every entry of `table`, if they are all the same bits.
+fn uniform_weight(table: &[f32]) -> Option<f32> {
+    let w = table[0];
+    table
+        .iter()
+        .all(|v| v.to_bits() == w.to_bits())
+        .then_some(w)
+}
+
 /// Sums for one block of the image, filled by one thread (pbrt-v3's `FilmTile`).
 #[derive(Clone, Debug)]
 pub struct FilmTile {
@@ -604,6 +614,9 @@ pub struct FilmTile {
     inv_filter_radius: Vec2,
     /// A copy of the film's table (1 KiB), so tiles don't borrow the film.
     filter_table: [f32; FILTER_TABLE_WIDTH * FILTER_TABLE_WIDTH],
+    /// The table's one value when every entry is the same (the box filter's 1), so that a
+    /// sample needs no table offsets.
+    uniform_weight: Option<f32>,
     max_sample_luminance: f32,
     pixels: Vec<TilePixel>,
     stats: Option<Vec<PixelStats>>,
@@ -652,6 +665,11 @@ impl FilmTile {
         // Filters of radius up to 2 cover a square of at most 4 pixels a side, fully unrolled
         // in `splat_square`. Other filters cover a few pixels too; their offset tables fit
         // in a small array, which is cheaper to set up than one sized for the widest filter.
+        if self.stats.is_none() {
+            if let Some(w) = self.uniform_weight {
+                return self.splat_uniform(p0, p1, l * sample_weight, w);
+            }
+        }
         if self.stats.is_none() && nx == ny {
             match nx {
                 1 => return self.splat_square::<1>(p0, p_discrete, l, sample_weight),
@@ -683,12 +701,14 @@ impl FilmTile {
         let table_w = FILTER_TABLE_WIDTH as f32;
         let last = (FILTER_TABLE_WIDTH - 1) as f32;
         let offsets = |first: i32, discrete: f32, inv_radius: f32| -> [usize; K] {
-            std::array::from_fn(|i| {
+            let mut out = [0; K];
+            for (i, slot) in out.iter_mut().enumerate() {
                 let f = ((first + i as i32) as f32 - discrete) * inv_radius * table_w;
                 // SAFETY: in [0, last] and not NaN (`f32::min` returns `last` for a NaN), so
                 // the truncation is exact
-                unsafe { f.abs().min(last).to_int_unchecked::<usize>() }
-            })
+                *slot = unsafe { f.abs().min(last).to_int_unchecked::<usize>() };
+            }
+            out
         };
         let ifx = offsets(p0.x, p_discrete.x, self.inv_filter_radius.x);
         let ify = offsets(p0.y, p_discrete.y, self.inv_filter_radius.y);
@@ -702,6 +722,24 @@ impl FilmTile {
             let row = &mut block[j * width..][..K];
             for (pixel, &ix) in row.iter_mut().zip(&ifx) {
                 pixel.sums += lw * table_row[ix % FILTER_TABLE_WIDTH];
+            }
+        }
+    }
+
+    /// [`FilmTile::splat`] for a filter table whose entries are all `w` (the box filter's),
+    /// of radiance `lw` times the sample weight: the same sums without the table offsets.
+    #[inline(always)]
+    fn splat_uniform(&mut self, p0: IVec2, p1: IVec2, lw: Vec3, w: f32) {
+        let width = self.pixel_bounds.width() as usize;
+        let lw = lw.extend(1.0);
+        for y in p0.y..p1.y {
+            let row = (y - self.pixel_bounds.min.y) as usize * width;
+            let (x0, x1) = (
+                (p0.x - self.pixel_bounds.min.x) as usize,
+                (p1.x - self.pixel_bounds.min.x) as usize,
+            );
+            for pixel in &mut self.pixels[row + x0..row + x1] {
+                pixel.sums += lw * w;
             }
         }
     }
