@@ -17,7 +17,7 @@ use glam::Vec3;
 
 use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
-use crate::shapes::{Hit, Shape, Triangle, TriangleMesh, WatertightRay};
+use crate::shapes::{Hit, HitConstants, Shape, Triangle, TriangleMesh, WatertightRay};
 use tri4::{Indexed, IndexedGroup, TriGroup};
 use wide::{Child, RayBoxes, WideNode};
 
@@ -86,20 +86,35 @@ impl Prim<'_> {
     }
 
     /// [`Prim::interaction`] for a triangle that went into a group, whose vertices are `p`.
+    /// `constants`, when given, are the triangle's [`HitConstants`] (see
+    /// `Triangle::interaction_with_vertices`).
     fn grouped_interaction(
         &self,
         p: [Vec3; 3],
         ray: &Ray,
         h: &Hit,
         lean: bool,
+        constants: Option<&HitConstants>,
     ) -> SurfaceInteraction {
         match self {
             Prim::One(Primitive {
                 shape: Shape::Triangle(t),
                 ..
-            }) => t.interaction_with_vertices(p, ray, h, lean),
-            Prim::MeshTriangle(t) => t.interaction_with_vertices(p, ray, h, lean),
+            }) => t.interaction_with_vertices(p, ray, h, lean, constants),
+            Prim::MeshTriangle(t) => t.interaction_with_vertices(p, ray, h, lean, constants),
             Prim::One(_) => self.interaction(ray, h, lean),
+        }
+    }
+
+    /// The [`HitConstants`] of a triangle that went into a group, whose vertices are `p`.
+    fn hit_constants(&self, p: [Vec3; 3]) -> Option<HitConstants> {
+        match self {
+            Prim::One(Primitive {
+                shape: Shape::Triangle(t),
+                ..
+            }) => Some(t.hit_constants(p)),
+            Prim::MeshTriangle(t) => Some(t.hit_constants(p)),
+            Prim::One(_) => None,
         }
     }
 
@@ -241,7 +256,15 @@ pub struct Bvh {
     groups: Vec<TriGroup>,
     /// The triangles of the [`LeafKind::Indexed`] leaves, four to a group.
     indexed: Vec<IndexedGroup>,
+    /// For trees of up to [`HIT_CONSTANTS_MAX_GROUPS`] groups, the [`HitConstants`] of each
+    /// group's triangles, lane `i` of group `g` at `4 g + i`: a small scene's few triangles
+    /// are hit again and again.
+    hit_constants: Vec<HitConstants>,
 }
+
+/// Trees with more groups than this keep no [`HitConstants`]: 80 bytes a triangle, which
+/// would take a large mesh's memory over 64 bytes a triangle.
+const HIT_CONSTANTS_MAX_GROUPS: usize = 1 << 14;
 
 /// pbrt-v3's `BVHPrimitiveInfo`, without the centroid (recomputed from the bounds, which
 /// gives the same value): 28 bytes per primitive while building.
@@ -492,6 +515,17 @@ impl Bvh {
         }
         self.groups = groups;
         self.indexed = indexed;
+        if self.groups.len() <= HIT_CONSTANTS_MAX_GROUPS {
+            let mut constants = vec![HitConstants::default(); 4 * self.groups.len()];
+            for (group, c) in self.groups.iter().zip(constants.chunks_exact_mut(4)) {
+                // (An unused lane's zero vertices and primitive 0 give constants never read)
+                for (lane, c) in c.iter_mut().enumerate() {
+                    let prim = self.prim(group.prim[lane]);
+                    *c = prim.hit_constants(group.vertices(lane)).unwrap_or_default();
+                }
+            }
+            self.hit_constants = constants;
+        }
         for (m, _) in self
             .meshes
             .iter_mut()
@@ -617,7 +651,8 @@ impl Bvh {
             // Shaded from the group's copy of the vertices (the mesh may have none left)
             Some((group, lane)) => {
                 let p = self.groups[group].vertices(lane);
-                shape.grouped_interaction(p, ray, &hit, lean)
+                let constants = self.hit_constants.get(4 * group + lane);
+                shape.grouped_interaction(p, ray, &hit, lean, constants)
             }
             None => shape.interaction(ray, &hit, lean),
         };
@@ -1518,6 +1553,7 @@ mod tests {
             let copied = Bvh::build_with_layout(prims(), meshes(), max_prims, usize::MAX);
             let indexed = Bvh::build_with_layout(prims(), meshes(), max_prims, 1000);
             assert!(copied.indexed.is_empty());
+            assert_eq!(copied.hit_constants.len(), 4 * copied.groups.len());
             // The large mesh's leaves are indexed; the small one, under 1000 triangles, is
             // copied, as are leaves shared by both meshes or with the loose triangle
             assert!(indexed.indexed.len() > 200, "{}", indexed.indexed.len());
@@ -1550,6 +1586,13 @@ mod tests {
                 let b = indexed.intersect(&mut r2);
                 assert_eq!(r1.t_max.to_bits(), r2.t_max.to_bits());
                 assert_eq!(a, b);
+                // Lean: the copied groups' interactions come from their hit constants, the
+                // indexed ones' are computed at the hit
+                let (mut r1, mut r2) = (ray, ray);
+                assert_eq!(
+                    copied.intersect_with(&mut r1, true),
+                    indexed.intersect_with(&mut r2, true)
+                );
                 assert_eq!(copied.intersect_p(&ray), indexed.intersect_p(&ray));
                 if let Some(si) = b {
                     hits += 1;

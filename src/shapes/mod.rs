@@ -25,7 +25,7 @@ mod efloat;
 mod sphere;
 mod triangle;
 
-pub(crate) use triangle::{intersect_watertight_with, WatertightRay};
+pub(crate) use triangle::{intersect_watertight_with, HitConstants, WatertightRay};
 pub use triangle::{TriangleMesh, TriangleSampleFrame};
 
 use std::sync::Arc;

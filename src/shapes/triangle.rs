@@ -212,18 +212,23 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         let mesh = &*self.mesh;
         let v = mesh.vertex_indices(self.index);
         let p = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
-        interaction_at(mesh, p, v, ray, hit, lean)
+        let constants = HitConstants::of(mesh, p.map(Vec3A::from), v, lean);
+        interaction_with(mesh, p, v, ray, hit, lean, &constants)
     }
 
     /// [`Triangle::interaction`] (or with `lean`, [`Triangle::interaction_lean`]) given the
     /// triangle's vertices `p`: the mesh's vertex arrays are read only for its per-vertex
     /// normals, tangents and uvs, so a mesh without those may have given them up.
+    ///
+    /// `constants`, when given, must be [`Triangle::hit_constants`] of this triangle and its
+    /// vertices `p`, and `lean` true: what every hit computes the same is then taken from it.
     pub(crate) fn interaction_with_vertices(
         &self,
         p: [Vec3; 3],
         ray: &Ray,
         hit: &Hit,
         lean: bool,
+        constants: Option<&HitConstants>,
     ) -> SurfaceInteraction {
         let mesh = &*self.mesh;
         let v = if mesh.is_plain() {
@@ -231,7 +236,24 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         } else {
             mesh.vertex_indices(self.index)
         };
-        interaction_at(mesh, p, v, ray, hit, lean)
+        let constants = match constants {
+            Some(c) if lean => *c,
+            _ => HitConstants::of(mesh, p.map(Vec3A::from), v, lean),
+        };
+        interaction_with(mesh, p, v, ray, hit, lean, &constants)
+    }
+
+    /// What the lean interaction ([`Triangle::interaction_lean`]) of a hit on this triangle,
+    /// whose vertices are `p`, computes the same at every hit.
+    #[must_use]
+    pub(crate) fn hit_constants(&self, p: [Vec3; 3]) -> HitConstants {
+        let mesh = &*self.mesh;
+        let v = if mesh.is_plain() {
+            [0; 3]
+        } else {
+            mesh.vertex_indices(self.index)
+        };
+        HitConstants::of(mesh, p.map(Vec3A::from), v, true)
     }
 
     /// pbrt-v3's `Triangle::Sample(u, &pdf)`.
@@ -480,29 +502,57 @@ pub(crate) fn intersect_watertight_with(
     Some((t, Vec3::new(b0, b1, b2)))
 }
 
+/// The parts of a triangle's interaction that depend on the triangle only: its partial
+/// derivatives, its normalized normal and normalized `dpdu`. Computed once for a triangle hit
+/// many times ([`Triangle::hit_constants`]), they give the same interaction bit for bit.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct HitConstants {
+    dpdu: Vec3A,
+    dpdv: Vec3A,
+    /// `normalize((p0 - p2) x (p1 - p2))`, when that cross product is not zero.
+    n: Option<Vec3A>,
+    /// `normalize(dpdu)`, the shading tangent before it is made orthogonal to the normal.
+    ss: Vec3A,
+}
+
+impl HitConstants {
+    #[inline(always)]
+    fn of(mesh: &TriangleMesh, p: [Vec3A; 3], v: [usize; 3], lean: bool) -> HitConstants {
+        // Compute triangle partial derivatives
+        let (dpdu, dpdv) = if lean && mesh.uv.is_none() {
+            default_uv_partial_derivatives(p)
+        } else {
+            partial_derivatives(p, vertex_uvs(mesh, v))
+        }
+        .unwrap_or((Vec3A::X, Vec3A::Y));
+        // The triangle's own normal, which overrides the constructor's dpdu x dpdv
+        let nn = (p[0] - p[2]).cross(p[1] - p[2]);
+        HitConstants {
+            dpdu,
+            dpdv,
+            n: (nn.length_squared() > 0.0).then(|| normalize_lanes(nn)),
+            ss: normalize_lanes(dpdu),
+        }
+    }
+}
+
 /// The interaction at a hit of the triangle with vertices `p`, which are those of vertex
 /// indices `v` of `mesh` (read only for the mesh's per-vertex normals, tangents and uvs).
 /// The vector arithmetic runs in SIMD lanes ([`Vec3A`]): lane by lane the same `f32`
-/// operations, so the same bits.
+/// operations, so the same bits. `constants` are the triangle's (`HitConstants::of`).
 #[inline(always)]
-fn interaction_at(
+fn interaction_with(
     mesh: &TriangleMesh,
     p: [Vec3; 3],
     v: [usize; 3],
     ray: &Ray,
     hit: &Hit,
     lean: bool,
+    constants: &HitConstants,
 ) -> SurfaceInteraction {
     let p = p.map(Vec3A::from);
     let [b0, b1, b2] = hit.data.to_array();
-
-    // Compute triangle partial derivatives
-    let (dpdu, dpdv) = if lean && mesh.uv.is_none() {
-        default_uv_partial_derivatives(p)
-    } else {
-        partial_derivatives(p, vertex_uvs(mesh, v))
-    }
-    .unwrap_or((Vec3A::X, Vec3A::Y));
+    let (dpdu, dpdv) = (constants.dpdu, constants.dpdv);
 
     // Compute error bounds for triangle intersection
     let p_abs_sum = (b0 * p[0]).abs() + (b1 * p[1]).abs() + (b2 * p[2]).abs();
@@ -511,10 +561,8 @@ fn interaction_at(
     // Interpolate hit point
     let p_hit = b0 * p[0] + b1 * p[1] + b2 * p[2];
 
-    // The triangle's own normal, which overrides the constructor's dpdu x dpdv
-    let nn = (p[0] - p[2]).cross(p[1] - p[2]);
-    let mut si = if lean && nn.length_squared() > 0.0 {
-        let n = normalize_lanes(nn).into();
+    let mut si = if let (true, Some(n)) = (lean, constants.n) {
+        let n = n.into();
         let (dpdu, dpdv) = (dpdu.into(), dpdv.into());
         SurfaceInteraction {
             it: Interaction {
@@ -556,11 +604,7 @@ fn interaction_at(
             false,
         );
         // Override surface normal for the triangle
-        let n = if nn.length_squared() > 0.0 {
-            normalize_lanes(nn).into()
-        } else {
-            si.it.n
-        };
+        let n = constants.n.map_or(si.it.n, Vec3::from);
         si.it.n = n;
         si.shading.n = n;
         si
@@ -581,18 +625,17 @@ fn interaction_at(
             }
             None => n,
         };
-        // Shading tangent ss
-        let dpdu = Vec3A::from(si.dpdu);
+        // Shading tangent ss (`si.dpdu` is `dpdu`)
         let mut ss = match &mesh.s {
             Some(ms) => {
                 let ss = b0 * vertex(ms, 0) + b1 * vertex(ms, 1) + b2 * vertex(ms, 2);
                 if ss.length_squared() > 0.0 {
                     normalize_lanes(ss)
                 } else {
-                    normalize_lanes(dpdu)
+                    constants.ss
                 }
             }
-            None => normalize_lanes(dpdu),
+            None => constants.ss,
         };
         // Shading bitangent ts, and ss adjusted to be orthogonal to it
         let mut ts = ss.cross(ns);
@@ -726,4 +769,67 @@ mod tests {
     }
 
     const ONE_MINUS: f32 = crate::rng::ONE_MINUS_EPSILON;
+
+    /// A lean interaction made from a triangle's [`HitConstants`] is bit for bit the one made
+    /// without them, for meshes with and without uvs, normals and tangents, degenerate
+    /// triangles and uv parameterizations included; a full (not lean) interaction ignores
+    /// them.
+    #[test]
+    fn hit_constants_give_the_same_interaction() {
+        let mut rng = Rng::new();
+        let mut u = || 2.0 * rng.uniform_f32() - 1.0;
+        for case in 0..4000 {
+            let mut p: Vec<Vec3> = (0..3).map(|_| Vec3::new(u(), u(), u()) * 5.0).collect();
+            if case % 50 == 0 {
+                // Collinear vertices: no normal of its own
+                p[2] = p[0] + 2.0 * (p[1] - p[0]);
+            }
+            let vectors = |u: &mut dyn FnMut() -> f32| -> Vec<Vec3> {
+                (0..3).map(|_| Vec3::new(u(), u(), u())).collect()
+            };
+            let n = (case % 2 == 0).then(|| vectors(&mut u));
+            let tangents = (case % 3 == 0).then(|| vectors(&mut u));
+            let uv = match case % 5 {
+                0 => None,
+                // All the same: a degenerate parameterization
+                1 => Some(vec![Vec2::splat(0.5); 3]),
+                _ => Some((0..3).map(|_| Vec2::new(u(), u())).collect()),
+            };
+            let mesh = Arc::new(TriangleMesh::new(
+                &Transform::IDENTITY,
+                case % 7 == 0,
+                vec![0, 1, 2],
+                p.clone(),
+                n,
+                tangents,
+                uv,
+            ));
+            let t = Triangle { mesh, index: 0 };
+            let vertices = [p[0], p[1], p[2]];
+            let constants = t.hit_constants(vertices);
+            let b0 = u().abs();
+            let b1 = (1.0 - b0) * u().abs();
+            let hit = Hit {
+                t: 1.5,
+                data: Vec3::new(b0, b1, 1.0 - b0 - b1),
+                extra: 0.0,
+            };
+            let ray = Ray::new(
+                Vec3::new(u(), u(), 9.0),
+                Vec3::new(0.1 * u(), 0.1 * u(), -1.0),
+            );
+            for lean in [true, false] {
+                let with =
+                    t.interaction_with_vertices(vertices, &ray, &hit, lean, Some(&constants));
+                let without = t.interaction_with_vertices(vertices, &ray, &hit, lean, None);
+                assert_eq!(format!("{with:?}"), format!("{without:?}"), "case {case}");
+                if lean {
+                    assert_eq!(
+                        format!("{with:?}"),
+                        format!("{:?}", t.interaction_lean(&ray, &hit))
+                    );
+                }
+            }
+        }
+    }
 }
