@@ -242,6 +242,8 @@ fn meshes_held_only_by_the_bvh_give_up_their_vertices() {
             assert_eq!(hit.t, r.t_max);
             let mut expected = t.interaction(&ray, &hit);
             expected.prim = si.prim;
+            // The hit carries the mesh's material
+            expected.material = 2;
             assert_eq!(si, expected, "case {seed}");
             assert_eq!(bvh.material(si.prim), 2);
         }
