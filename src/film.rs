@@ -662,9 +662,10 @@ impl FilmTile {
         }
         let (nx, ny) = ((p1.x - p0.x) as usize, (p1.y - p0.y) as usize);
         debug_assert!(nx <= MAX_FOOTPRINT && ny <= MAX_FOOTPRINT);
-        // Filters of radius up to 2 cover a square of at most 4 pixels a side, fully unrolled
-        // in `splat_square`. Other filters cover a few pixels too; their offset tables fit
-        // in a small array, which is cheaper to set up than one sized for the widest filter.
+        // A box filter needs no table offsets. Filters of radius up to 2 cover a square of at
+        // most 4 pixels a side, fully unrolled in `splat_square`. Other filters cover a few
+        // pixels too; their offset tables fit in a small array, which is cheaper to set up
+        // than one sized for the widest filter.
         if self.stats.is_none() {
             if let Some(w) = self.uniform_weight {
                 return self.splat_uniform(p0, p1, l * sample_weight, w);
@@ -726,18 +727,16 @@ impl FilmTile {
         }
     }
 
-    /// [`FilmTile::splat`] for a filter table whose entries are all `w` (the box filter's),
-    /// of radiance `lw` times the sample weight: the same sums without the table offsets.
+    /// [`FilmTile::splat`] for a filter table whose entries are all `w` (the box filter's):
+    /// the same sums without the table offsets. `lw` is the radiance times the sample weight.
     #[inline(always)]
     fn splat_uniform(&mut self, p0: IVec2, p1: IVec2, lw: Vec3, w: f32) {
         let width = self.pixel_bounds.width() as usize;
+        let min = self.pixel_bounds.min;
+        let (x0, x1) = ((p0.x - min.x) as usize, (p1.x - min.x) as usize);
         let lw = lw.extend(1.0);
         for y in p0.y..p1.y {
-            let row = (y - self.pixel_bounds.min.y) as usize * width;
-            let (x0, x1) = (
-                (p0.x - self.pixel_bounds.min.x) as usize,
-                (p1.x - self.pixel_bounds.min.x) as usize,
-            );
+            let row = (y - min.y) as usize * width;
             for pixel in &mut self.pixels[row + x0..row + x1] {
                 pixel.sums += lw * w;
             }
