@@ -422,6 +422,12 @@ impl Whitted<'_> {
             }
         }
         if depth + 1 < self.setup.whitted.max_depth {
+            if skips.specular && !self.setup.needs.specular {
+                // No material is specular: the reflection's and transmission's samples that
+                // pbrt-v3 draws are consumed
+                sampler.skip_2d_n(2);
+                return l;
+            }
             for kind in [BxdfType::REFLECTION, BxdfType::TRANSMISSION] {
                 if skips.specular
                     && (!self.setup.needs.specular

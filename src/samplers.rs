@@ -487,6 +487,28 @@ impl Sampler {
         }
     }
 
+    /// [`Sampler::skip_2d`] `n` times, with one dispatch on the sampler's kind.
+    #[inline]
+    pub fn skip_2d_n(&mut self, n: usize) {
+        match self {
+            Sampler::Random(s) => {
+                for _ in 0..n {
+                    s.rng.uniform_u32();
+                    s.rng.uniform_u32();
+                }
+            }
+            Sampler::Stratified(s) => (0..n).for_each(|_| s.pixel.skip_2d()),
+            Sampler::Halton(s) => (0..n).for_each(|_| {
+                s.global.next_2d();
+            }),
+            Sampler::Sobol(s) => (0..n).for_each(|_| {
+                s.global.next_2d();
+            }),
+            Sampler::ZeroTwo(s) => (0..n).for_each(|_| s.pixel.skip_2d()),
+            Sampler::MaxMinDist(s) => (0..n).for_each(|_| s.pixel.skip_2d()),
+        }
+    }
+
     /// Whether the camera samples of a pixel's samples may all be read before any of them is
     /// shaded: true when reading a camera sample never draws from a generator that later
     /// dimensions draw from too, so every value read is the same in either order. The
@@ -1224,6 +1246,29 @@ mod tests {
             }
         }
         out
+    }
+
+    /// `skip_2d_n(n)` leaves every sampler where `n` calls of `skip_2d` do, inside the
+    /// pixel samplers' tables and past them.
+    #[test]
+    fn skipping_several_2d_samples_is_skipping_each() {
+        for (mut a, mut b) in all_samplers(3).into_iter().zip(all_samplers(3)) {
+            let p = IVec2::new(5, 2);
+            a.start_pixel(p);
+            b.start_pixel(p);
+            let mut values = 0;
+            for n in [0, 1, 2, 3, 2, 5] {
+                a.skip_2d_n(n);
+                (0..n).for_each(|_| b.skip_2d());
+                let (u, v) = (a.get_2d(), b.get_2d());
+                assert_eq!(
+                    u.to_array().map(f32::to_bits),
+                    v.to_array().map(f32::to_bits)
+                );
+                values += usize::from(u != Vec2::ZERO);
+            }
+            assert!(values > 3, "{a:?}");
+        }
     }
 
     #[test]
