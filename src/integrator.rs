@@ -429,10 +429,7 @@ impl Whitted<'_> {
                 return l;
             }
             for kind in [BxdfType::REFLECTION, BxdfType::TRANSMISSION] {
-                if skips.specular
-                    && (!self.setup.needs.specular
-                        || bsdf.num_components(kind | BxdfType::SPECULAR) == 0)
-                {
+                if skips.specular && bsdf.num_components(kind | BxdfType::SPECULAR) == 0 {
                     // Nothing to follow; the sample pbrt-v3 draws is consumed
                     sampler.skip_2d();
                     continue;

@@ -469,22 +469,9 @@ impl Sampler {
 
     /// Consumes the next 2D dimension exactly as [`Sampler::get_2d`] does, without computing
     /// its value (see [`Sampler::skip_1d`]).
+    #[inline]
     pub fn skip_2d(&mut self) {
-        match self {
-            Sampler::Random(s) => {
-                s.rng.uniform_u32();
-                s.rng.uniform_u32();
-            }
-            Sampler::Stratified(s) => s.pixel.skip_2d(),
-            Sampler::Halton(s) => {
-                s.global.next_2d();
-            }
-            Sampler::Sobol(s) => {
-                s.global.next_2d();
-            }
-            Sampler::ZeroTwo(s) => s.pixel.skip_2d(),
-            Sampler::MaxMinDist(s) => s.pixel.skip_2d(),
-        }
+        self.skip_2d_n(1);
     }
 
     /// [`Sampler::skip_2d`] `n` times, with one dispatch on the sampler's kind.
@@ -1248,8 +1235,8 @@ mod tests {
         out
     }
 
-    /// `skip_2d_n(n)` leaves every sampler where `n` calls of `skip_2d` do, inside the
-    /// pixel samplers' tables and past them.
+    /// `skip_2d_n(n)` (and so `skip_2d`) leaves every sampler where reading `n` 2D values
+    /// does, inside the pixel samplers' tables and past them.
     #[test]
     fn skipping_several_2d_samples_is_skipping_each() {
         for (mut a, mut b) in all_samplers(3).into_iter().zip(all_samplers(3)) {
@@ -1259,7 +1246,9 @@ mod tests {
             let mut values = 0;
             for n in [0, 1, 2, 3, 2, 5] {
                 a.skip_2d_n(n);
-                (0..n).for_each(|_| b.skip_2d());
+                (0..n).for_each(|_| {
+                    b.get_2d();
+                });
                 let (u, v) = (a.get_2d(), b.get_2d());
                 assert_eq!(
                     u.to_array().map(f32::to_bits),

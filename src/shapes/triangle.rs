@@ -231,11 +231,7 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         constants: Option<&HitConstants>,
     ) -> SurfaceInteraction {
         let mesh = &*self.mesh;
-        let v = if mesh.is_plain() {
-            [0; 3]
-        } else {
-            mesh.vertex_indices(self.index)
-        };
+        let v = self.shading_indices();
         let constants = match constants {
             Some(c) if lean => *c,
             _ => HitConstants::of(mesh, p.map(Vec3A::from), v, lean),
@@ -243,16 +239,22 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         interaction_with(mesh, p, v, ray, hit, lean, &constants)
     }
 
+    /// The vertex indices the interaction reads the mesh's per-vertex data at (none for a
+    /// plain mesh, which may have given up its indices).
+    fn shading_indices(&self) -> [usize; 3] {
+        if self.mesh.is_plain() {
+            [0; 3]
+        } else {
+            self.mesh.vertex_indices(self.index)
+        }
+    }
+
     /// What the lean interaction ([`Triangle::interaction_lean`]) of a hit on this triangle,
     /// whose vertices are `p`, computes the same at every hit.
     #[must_use]
     pub(crate) fn hit_constants(&self, p: [Vec3; 3]) -> HitConstants {
         let mesh = &*self.mesh;
-        let v = if mesh.is_plain() {
-            [0; 3]
-        } else {
-            mesh.vertex_indices(self.index)
-        };
+        let v = self.shading_indices();
         HitConstants::of(mesh, p.map(Vec3A::from), v, true)
     }
 
