@@ -349,6 +349,7 @@ impl Bvh {
             .collect();
         let build = Build {
             max_prims,
+            any_costly: costly.contains(&true),
             costly: &costly,
             page: page_size(),
         };
@@ -924,6 +925,8 @@ struct Build<'a> {
     /// For the primitives (not mesh triangles) by id: whether it is not a triangle tested
     /// four at a time, and so costs [`COSTLY_PRIM_WEIGHT`] triangles in the SAH.
     costly: &'a [bool],
+    /// Whether any of `costly` is true.
+    any_costly: bool,
     /// The system's memory page size in bytes (0 where records are not given back).
     page: usize,
 }
@@ -974,12 +977,27 @@ fn release_pages<T: Plain>(values: &mut [T], page: usize) {
 }
 
 impl Build<'_> {
+    /// Whether a primitive is not a triangle tested in a group of four.
+    fn is_costly(&self, pi: &PrimInfo) -> bool {
+        self.costly.get(pi.index as usize) == Some(&true)
+    }
+
     /// The SAH weight of a primitive, in triangle tests.
     fn weight(&self, pi: &PrimInfo) -> f32 {
-        match self.costly.get(pi.index as usize) {
-            Some(true) => COSTLY_PRIM_WEIGHT,
-            _ => 1.0,
+        if self.is_costly(pi) {
+            COSTLY_PRIM_WEIGHT
+        } else {
+            1.0
         }
+    }
+
+    /// Whether `info` holds both costly primitives and others.
+    fn mixes_kinds(&self, info: &[PrimInfo]) -> bool {
+        if !self.any_costly {
+            return false;
+        }
+        let costly = info.iter().filter(|pi| self.is_costly(pi)).count();
+        costly > 0 && costly < info.len()
     }
 
     /// pbrt-v3's `recursiveBuild` and `flattenBVHTree` in one pass over `info` (which starts at
@@ -988,7 +1006,10 @@ impl Build<'_> {
     /// interior node followed by its first child. Returns the subtree's node count; subtrees
     /// built in parallel leave gaps between them (see [`close_gaps`]).
     ///
-    /// The SAH counts each primitive by its [`Build::weight`].
+    /// The SAH counts each primitive by its [`Build::weight`], and a leaf never holds both
+    /// costly primitives and triangles: those would then be tested one by one instead of in
+    /// groups ([`LeafKind::Refs`]), so such a leaf is split by kind. The order of tests within
+    /// a leaf changes only which of two hits at exactly the same distance is taken.
     fn recursive(
         &self,
         info: &mut [PrimInfo],
@@ -1021,21 +1042,20 @@ impl Build<'_> {
         let extent = centroid_bounds.max[dim] - centroid_bounds.min[dim];
         // (NaN extents count as degenerate too)
         let degenerate = extent.is_nan() || extent <= 0.0;
-        if degenerate && n <= MAX_LEAF_PRIMS {
-            // All centroids coincide: no split helps
-            return leaf(info, bounds);
-        }
-        if depth >= SAH_MAX_DEPTH && n <= max_prims {
-            return leaf(info, bounds);
-        }
         let by_centroid =
             |a: &PrimInfo, b: &PrimInfo| a.centroid()[dim].total_cmp(&b.centroid()[dim]);
 
-        let mid = if degenerate || depth >= SAH_MAX_DEPTH {
+        // Where to split, or `None` for a leaf
+        let split = if degenerate && n <= MAX_LEAF_PRIMS {
+            // All centroids coincide: no split helps
+            None
+        } else if depth >= SAH_MAX_DEPTH && n <= max_prims {
+            None
+        } else if degenerate || depth >= SAH_MAX_DEPTH {
             // Partition primitives into equally-sized subsets
             let mid = n / 2;
             info.select_nth_unstable_by(mid, by_centroid);
-            mid
+            Some(mid)
         } else {
             // Partition primitives using approximate SAH: bucket the centroids
             let mut counts = [0.0f32; N_BUCKETS];
@@ -1085,13 +1105,20 @@ impl Build<'_> {
                 if mid == 0 || mid == n {
                     // Only reachable with non-finite input; fall back to equal counts
                     info.select_nth_unstable_by(n / 2, by_centroid);
-                    n / 2
+                    Some(n / 2)
                 } else {
-                    mid
+                    Some(mid)
                 }
             } else {
-                return leaf(info, bounds);
+                None
             }
+        };
+        let mid = match split {
+            Some(mid) => mid,
+            // A leaf of both kinds would test its triangles one by one
+            // (`LeafKind::Refs`): the two kinds get a leaf each
+            None if self.mixes_kinds(info) => partition(info, |pi| !self.is_costly(pi)),
+            None => return leaf(info, bounds),
         };
 
         nodes[0] = LinearNode {
@@ -1432,6 +1459,49 @@ mod tests {
     }
 
     #[test]
+    fn leaves_do_not_mix_grouped_triangles_with_other_shapes() {
+        // A small quad light above a sphere (as in c_mirror_floor): few enough that the SAH
+        // would make one leaf of all three, testing the quad's triangles one by one
+        let quad = vec![
+            Vec3::new(-1.0, 3.2, -1.3),
+            Vec3::new(1.0, 3.2, -1.3),
+            Vec3::new(1.0, 3.2, 0.7),
+            Vec3::new(-1.0, 3.2, 0.7),
+        ];
+        let mut prims = triangles_bvh(quad, vec![0, 1, 2, 0, 2, 3]).primitives;
+        let at = crate::geometry::Transform::translate(Vec3::new(0.0, 1.0, 0.0));
+        let sphere = crate::shapes::Sphere::new(&at, false, 1.0, -1.0, 1.0, 360.0);
+        prims.push(Primitive {
+            shape: Shape::Sphere(Arc::new(sphere)),
+            material: super::NO_MATERIAL,
+            area_light: None,
+        });
+        let bvh = Bvh::build(prims, 4);
+        let leaves: Vec<_> = bvh.binary.iter().filter(|n| n.n_prims > 0).collect();
+        let copied = leaves.iter().filter(|n| n.kind == LeafKind::Copied).count();
+        assert_eq!(copied, 1, "the quad's two triangles in one grouped leaf");
+        for leaf in leaves.iter().filter(|n| n.kind == LeafKind::Refs) {
+            let refs = &bvh.refs[leaf.offset as usize..][..leaf.n_prims as usize];
+            assert_eq!(refs, [2], "a leaf tested one by one holds the sphere alone");
+        }
+        // The closest hit is still the nearest of all three
+        let mut hits = [0; 3];
+        for k in 0..400 {
+            let (x, z) = ((k % 20) as f32 * 0.13 - 1.3, (k / 20) as f32 * 0.11 - 1.5);
+            let mut ray = Ray::new(Vec3::new(x, -2.0, z), Vec3::new(0.05, 1.0, 0.03));
+            let nearest = (0..3)
+                .filter_map(|id| Some((bvh.prim(id).intersect_hit(&ray)?.t, id)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let hit = bvh.intersect(&mut ray);
+            assert_eq!(hit.map(|h| (ray.t_max, h.prim)), nearest, "ray {k}");
+            if let Some((_, id)) = nearest {
+                hits[id as usize] += 1;
+            }
+        }
+        assert!(hits.iter().all(|&n| n > 0), "every primitive hit: {hits:?}");
+    }
+
+    #[test]
     fn sphere_mesh_visits() {
         let n = 224u32;
         let mut p = Vec::new();
@@ -1641,6 +1711,7 @@ mod tests {
             let build = Build {
                 max_prims: 8,
                 costly: &[],
+                any_costly: false,
                 page,
             };
             let count = build.recursive(&mut info, &mut order, 0, 0, sparse, 0);
