@@ -915,7 +915,14 @@ impl SparseNodes {
 /// Which of the 12 buckets a centroid falls in along `dim`.
 #[inline]
 fn bucket_of(centroid_bounds: &Bounds3, c: Vec3, dim: usize) -> usize {
-    let b = (N_BUCKETS as f32 * centroid_bounds.offset(c)[dim]) as usize;
+    // pbrt-v3's `centroidBounds.Offset(c)[dim]`, computed for that axis alone
+    let (lo, hi) = (centroid_bounds.min[dim], centroid_bounds.max[dim]);
+    let extent = hi - lo;
+    let mut offset = c[dim] - lo;
+    if extent > 0.0 {
+        offset /= extent;
+    }
+    let b = (N_BUCKETS as f32 * offset) as usize;
     b.min(N_BUCKETS - 1)
 }
 

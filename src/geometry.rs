@@ -203,23 +203,6 @@ impl Bounds3 {
         }
     }
 
-    /// Position of `p` relative to the box corners: 0 at `min`, 1 at `max`.
-    #[must_use]
-    pub fn offset(&self, p: Vec3) -> Vec3 {
-        let mut o = p - self.min;
-        let d = self.diagonal();
-        if d.x > 0.0 {
-            o.x /= d.x;
-        }
-        if d.y > 0.0 {
-            o.y /= d.y;
-        }
-        if d.z > 0.0 {
-            o.z /= d.z;
-        }
-        o
-    }
-
     /// Centre and radius of a sphere enclosing the box (pbrt-v3 `BoundingSphere`).
     #[must_use]
     pub fn bounding_sphere(&self) -> (Vec3, f32) {
