@@ -349,7 +349,6 @@ impl Bvh {
             .collect();
         let build = Build {
             max_prims,
-            any_costly: costly.contains(&true),
             costly: &costly,
             page: page_size(),
         };
@@ -932,8 +931,6 @@ struct Build<'a> {
     /// For the primitives (not mesh triangles) by id: whether it is not a triangle tested
     /// four at a time, and so costs [`COSTLY_PRIM_WEIGHT`] triangles in the SAH.
     costly: &'a [bool],
-    /// Whether any of `costly` is true.
-    any_costly: bool,
     /// The system's memory page size in bytes (0 where records are not given back).
     page: usize,
 }
@@ -1000,9 +997,6 @@ impl Build<'_> {
 
     /// Whether `info` holds both costly primitives and others.
     fn mixes_kinds(&self, info: &[PrimInfo]) -> bool {
-        if !self.any_costly {
-            return false;
-        }
         let costly = info.iter().filter(|pi| self.is_costly(pi)).count();
         costly > 0 && costly < info.len()
     }
@@ -1718,7 +1712,6 @@ mod tests {
             let build = Build {
                 max_prims: 8,
                 costly: &[],
-                any_costly: false,
                 page,
             };
             let count = build.recursive(&mut info, &mut order, 0, 0, sparse, 0);
