@@ -1425,6 +1425,17 @@ mod tests {
     /// A small sphere on a floor of two triangles: three primitives, which the SAH would
     /// keep in one leaf if the sphere cost no more than a triangle. Weighted, it gets a leaf
     /// of its own, so rays that hit the floor far from it never test it.
+    /// A whole sphere of `radius` around `center`, without material.
+    fn sphere_primitive(center: Vec3, radius: f32) -> Primitive {
+        let at = crate::geometry::Transform::translate(center);
+        let sphere = crate::shapes::Sphere::new(&at, false, radius, -radius, radius, 360.0);
+        Primitive {
+            shape: Shape::Sphere(Arc::new(sphere)),
+            material: super::NO_MATERIAL,
+            area_light: None,
+        }
+    }
+
     #[test]
     fn a_sphere_is_kept_out_of_the_leaves_of_triangles() {
         let floor = vec![
@@ -1435,13 +1446,7 @@ mod tests {
         ];
         let triangles = triangles_bvh(floor, vec![0, 1, 2, 0, 2, 3]);
         let mut prims = triangles.primitives;
-        let at = crate::geometry::Transform::translate(Vec3::new(-1.0, 0.5, 0.0));
-        let sphere = crate::shapes::Sphere::new(&at, false, 0.5, -0.5, 0.5, 360.0);
-        prims.push(Primitive {
-            shape: Shape::Sphere(Arc::new(sphere)),
-            material: super::NO_MATERIAL,
-            area_light: None,
-        });
+        prims.push(sphere_primitive(Vec3::new(-1.0, 0.5, 0.0), 0.5));
         let bvh = Bvh::build(prims, 4);
         let mut sphere_tests = 0;
         for k in 0..10 {
@@ -1470,13 +1475,7 @@ mod tests {
             Vec3::new(-1.0, 3.2, 0.7),
         ];
         let mut prims = triangles_bvh(quad, vec![0, 1, 2, 0, 2, 3]).primitives;
-        let at = crate::geometry::Transform::translate(Vec3::new(0.0, 1.0, 0.0));
-        let sphere = crate::shapes::Sphere::new(&at, false, 1.0, -1.0, 1.0, 360.0);
-        prims.push(Primitive {
-            shape: Shape::Sphere(Arc::new(sphere)),
-            material: super::NO_MATERIAL,
-            area_light: None,
-        });
+        prims.push(sphere_primitive(Vec3::new(0.0, 1.0, 0.0), 1.0));
         let bvh = Bvh::build(prims, 4);
         let leaves: Vec<_> = bvh.binary.iter().filter(|n| n.n_prims > 0).collect();
         let copied = leaves.iter().filter(|n| n.kind == LeafKind::Copied).count();
