@@ -423,16 +423,15 @@ pub fn multiply_generator(c: &[u32], a: u32) -> u32 {
 }
 
 /// [`multiply_generator`] for a 64-bit index (as many columns as `a` has bits are read).
+/// Column `i` is XORed in for each set bit `i` of `a`, lowest first, visiting only the set
+/// bits.
+#[inline]
 fn multiply_generator_bits(c: &[u32], a: u64) -> u32 {
     let mut v = 0;
     let mut a = a;
-    let mut i = 0;
     while a != 0 {
-        if a & 1 != 0 {
-            v ^= c[i];
-        }
-        a >>= 1;
-        i += 1;
+        v ^= c[a.trailing_zeros() as usize];
+        a &= a - 1;
     }
     v
 }
@@ -670,18 +669,7 @@ fn build_sobol_matrices_32() -> Vec<u32> {
 #[must_use]
 pub fn sobol_sample(index: u64, dimension: usize, scramble: u32) -> f32 {
     assert!(dimension < NUM_SOBOL_DIMENSIONS);
-    let m = sobol_matrices_32();
-    let mut v = scramble;
-    let mut a = index;
-    let mut i = dimension * SOBOL_MATRIX_SIZE;
-    while a != 0 {
-        if a & 1 != 0 {
-            v ^= m[i];
-        }
-        a >>= 1;
-        i += 1;
-    }
-    v as f32 * INV_2_32
+    (scramble ^ sobol_matrix_product(dimension, index)) as f32 * INV_2_32
 }
 
 /// Finds, for a `2^m x 2^m` pixel grid, the Sobol' index of the `frame`th sample whose first
@@ -970,6 +958,28 @@ mod tests {
         }
         assert_eq!(&m[..32], &C_VAN_DER_CORPUT);
         assert_eq!(&m[52..84], &C_SOBOL_1);
+    }
+
+    #[test]
+    fn generator_products_visit_every_set_bit() {
+        // pbrt-v3's loop, one column per bit of the index whether set or not
+        let bit_by_bit = |c: &[u32], a: u64| -> u32 {
+            (0..64)
+                .filter(|&i| a >> i & 1 != 0)
+                .fold(0, |v, i| v ^ c[i as usize])
+        };
+        let m = sobol_matrices_32();
+        let mut rng = Rng::with_sequence(5);
+        let mut indices = vec![0u64, 1, 2, 3, u64::from(u32::MAX), 1 << 40, (1 << 52) - 1];
+        indices.extend((0..2000).map(|_| {
+            let wide = (u64::from(rng.uniform_u32()) << 32) | u64::from(rng.uniform_u32());
+            wide >> (rng.uniform_u32() % 64).max(12)
+        }));
+        for (k, &a) in indices.iter().enumerate() {
+            let dim = k % 900;
+            let cols = &m[dim * SOBOL_MATRIX_SIZE..];
+            assert_eq!(sobol_matrix_product(dim, a), bit_by_bit(cols, a), "{a:#x}");
+        }
     }
 
     #[test]
