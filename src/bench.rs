@@ -35,8 +35,18 @@ pub struct BenchPoint {
     pub rel_mse: f64,
 }
 
-/// Renders `scene` at each sample count, `runs` times each (the fastest kept), and measures
-/// it against `reference`.
+/// How `bench` renders each point.
+#[derive(Clone, Debug, Default)]
+pub struct BenchRun {
+    /// The samplers' seed (0 reproduces pbrt-v3).
+    pub seed: u64,
+    /// Renders per point, the fastest kept (at least one).
+    pub runs: u32,
+    /// A `Sampler` directive replacing the scene's (the render command's `--sampler`).
+    pub sampler: Option<String>,
+}
+
+/// Renders `scene` at each sample count and measures it against `reference`.
 ///
 /// # Errors
 /// A message if the scene cannot be loaded or the reference read.
@@ -44,15 +54,14 @@ pub fn run(
     scene: &Path,
     reference: &Image,
     spps: &[u32],
-    seed: u64,
-    runs: u32,
+    how: &BenchRun,
 ) -> Result<Vec<BenchPoint>, String> {
     spps.iter()
-        .map(|&spp| render_point(scene, reference, spp, seed, runs))
+        .map(|&spp| render_point(scene, reference, spp, how))
         .collect()
 }
 
-/// Renders `scene` with `spp` samples per pixel `runs` times (at least once), timing each
+/// Renders `scene` with `spp` samples per pixel `how.runs` times (at least once), timing each
 /// whole run (loading included) and keeping the fastest, so that a slow spell of a shared
 /// machine during one run does not count; the image is the same every time (the render is
 /// deterministic), and it is measured against `reference`. The point records the count the
@@ -61,12 +70,11 @@ fn render_point(
     scene: &Path,
     reference: &Image,
     spp: u32,
-    seed: u64,
-    runs: u32,
+    how: &BenchRun,
 ) -> Result<BenchPoint, String> {
     let render = || -> Result<(f64, u64, u64, Image), String> {
         let start = Instant::now();
-        let mut setup = load(scene, bench_options(spp, seed))?;
+        let mut setup = load(scene, bench_options(spp, how))?;
         let taken = setup.sampler.samples_per_pixel();
         let stats = integrator::render(&mut setup, &Progress::default());
         let image = setup.film.image();
@@ -78,12 +86,12 @@ fn render_point(
         ))
     };
     let (mut wall_s, taken, rays, image) = render()?;
-    for _ in 1..runs {
+    for _ in 1..how.runs {
         wall_s = wall_s.min(render()?.0);
     }
     let rel_mse = imgdiff::diff(&image, reference)?.rel_mse;
     Ok(BenchPoint {
-        who: "pbrt-rs".into(),
+        who: who(how),
         spp: u32::try_from(taken).unwrap_or(u32::MAX),
         wall_s,
         rays,
@@ -91,12 +99,22 @@ fn render_point(
     })
 }
 
-fn bench_options(spp: u32, seed: u64) -> Options {
+fn bench_options(spp: u32, how: &BenchRun) -> Options {
     Options {
         spp: Some(spp),
-        seed,
+        seed: how.seed,
         outfile: Some(PathBuf::from("bench.exr")),
+        sampler: how.sampler.clone(),
         ..Default::default()
+    }
+}
+
+/// The name of pbrt-rs's points: `pbrt-rs`, or with another sampler than the scene's
+/// `pbrt-rs (halton)`.
+fn who(how: &BenchRun) -> String {
+    match how.sampler.as_deref().and_then(|d| d.split('"').nth(1)) {
+        Some(name) => format!("pbrt-rs ({name})"),
+        None => "pbrt-rs".into(),
     }
 }
 
@@ -204,7 +222,7 @@ pub struct EqualTime {
 /// For each of pbrt-v3's points, renders `scene` with as many samples per pixel as
 /// `model` predicts fit in pbrt-v3's wall time (a count the scene's sampler takes exactly if
 /// [`spp_candidates`] has one, else one it rounds down) and measures its error: the
-/// equal-time comparison. Each render is timed as the fastest of `runs`; one that still takes
+/// equal-time comparison. Each render is timed as the fastest of `how.runs`; one that still takes
 /// longer than pbrt-v3 did (the fit is from this machine's times, which move) is made again
 /// with fewer samples ([`fewer_samples`]), up to [`MAX_EQUAL_TIME_TRIES`] renders in all.
 ///
@@ -215,8 +233,7 @@ pub fn equal_time(
     reference: &Image,
     model: TimeModel,
     pbrt_v3: &[BenchPoint],
-    seed: u64,
-    runs: u32,
+    how: &BenchRun,
 ) -> Result<Vec<EqualTime>, String> {
     let mut out = Vec::new();
     for v3 in pbrt_v3 {
@@ -225,11 +242,11 @@ pub fn equal_time(
         let point = loop {
             // Each try loads the scene, to ask its sampler
             let spp = choose_spp(want, |n| {
-                Ok(load(scene, bench_options(n, seed))?
+                Ok(load(scene, bench_options(n, how))?
                     .sampler
                     .samples_per_pixel())
             })?;
-            let point = render_point(scene, reference, spp, seed, runs)?;
+            let point = render_point(scene, reference, spp, how)?;
             tries += 1;
             match fewer_samples(point.spp, v3.wall_s, point.wall_s) {
                 Some(n) if tries < MAX_EQUAL_TIME_TRIES => want = n,
@@ -344,16 +361,17 @@ pub fn pbrt_v3_points(
 #[must_use]
 pub fn table(points: &[BenchPoint]) -> String {
     let mut s = String::new();
+    let w = points.iter().map(|p| p.who.len()).max().unwrap_or(0).max(8);
     let _ = writeln!(
         s,
-        "{:<8} {:>6} {:>10} {:>10} {:>12}",
+        "{:<w$} {:>6} {:>10} {:>10} {:>12}",
         "who", "spp", "wall s", "Mrays/s", "relMSE"
     );
     for p in points {
         let mrays = p.rays as f64 / p.wall_s.max(1e-9) / 1e6;
         let _ = writeln!(
             s,
-            "{:<8} {:>6} {:>10.3} {:>10.2} {:>12.4e}",
+            "{:<w$} {:>6} {:>10.3} {:>10.2} {:>12.4e}",
             p.who, p.spp, p.wall_s, mrays, p.rel_mse
         );
     }
@@ -833,6 +851,34 @@ mod tests {
         ];
         assert_eq!(table(&pts).lines().count(), 3);
         assert_eq!(csv(&pts).lines().count(), 3);
+    }
+
+    #[test]
+    fn points_are_named_after_a_replacing_sampler_and_stay_in_columns() {
+        let named = |sampler: Option<&str>| {
+            who(&BenchRun {
+                sampler: sampler.map(Into::into),
+                ..Default::default()
+            })
+        };
+        assert_eq!(named(None), "pbrt-rs");
+        assert_eq!(
+            named(Some("Sampler \"sobol\" \"integer pixelsamples\" [4]")),
+            "pbrt-rs (sobol)"
+        );
+        let pts = [
+            point(&named(Some("Sampler \"02sequence\"")), 16, 0.25, 1e-3),
+            point("pbrt-v3", 16, 0.5, 2e-3),
+        ];
+        // Every column is padded to a fixed width, the first to the longest name
+        let text = table(&pts);
+        let widths: Vec<usize> = text.lines().map(str::len).collect();
+        assert!(widths.iter().all(|&w| w == widths[0]), "{text}");
+        assert!(text
+            .lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("pbrt-rs (02sequence) "));
     }
 
     fn point(who: &str, spp: u32, wall_s: f64, rel_mse: f64) -> BenchPoint {

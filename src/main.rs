@@ -123,6 +123,11 @@ struct BenchCli {
     nthreads: Option<usize>,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// A `Sampler` directive replacing the scene's, as the render command's --sampler (its
+    /// sample count is replaced by each point's): to compare another sampler's error at equal
+    /// time.
+    #[arg(long, value_name = "DIRECTIVE")]
+    sampler: Option<String>,
 }
 
 /// `pbrt-rs bench-switches SCENE...`: what each skip switch saves (user CPU time, best of
@@ -279,7 +284,12 @@ fn bench_main(cli: BenchCli) -> ExitCode {
         }
         let reference = imageio::read_image(&cli.reference)
             .map_err(|e| format!("{}: {e}", cli.reference.display()))?;
-        let mut points = bench::run(&cli.scene, &reference, &cli.spp, cli.seed, cli.runs)?;
+        let how = bench::BenchRun {
+            seed: cli.seed,
+            runs: cli.runs,
+            sampler: cli.sampler.clone(),
+        };
+        let mut points = bench::run(&cli.scene, &reference, &cli.spp, &how)?;
         let model = bench::TimeModel::fit(&points);
         let mut equal = Vec::new();
         if let Some(m) = &cli.manifest {
@@ -293,8 +303,7 @@ fn bench_main(cli: BenchCli) -> ExitCode {
                         cli.scene.display()
                     ));
                 }
-                equal =
-                    bench::equal_time(&cli.scene, &reference, model, &theirs, cli.seed, cli.runs)?;
+                equal = bench::equal_time(&cli.scene, &reference, model, &theirs, &how)?;
                 points.extend(equal.iter().map(|e| e.pbrt_rs.clone()));
             }
             points.extend(theirs);

@@ -362,3 +362,49 @@ fn a_sampler_override_renders_as_the_directive_in_the_scene_would() {
         image("written_spp", &["--spp", "4"], &written)
     );
 }
+
+#[test]
+fn a_sampler_directive_replaces_the_scenes_for_every_point() {
+    // bench --sampler on the stratified scene measures what bench measures on the same scene
+    // written with the Halton sampler, point for point, and names its rows after the sampler.
+    let (scene, reference, _) = fixture("other_sampler", "0.3");
+    let halton = "Sampler \"halton\" \"integer pixelsamples\" [1]";
+    let written = scratch().join("other_sampler_halton.pbrt");
+    std::fs::write(
+        &written,
+        SCENE.replace(
+            "Sampler \"stratified\" \"integer xsamples\" [2] \"integer ysamples\" [2]",
+            halton,
+        ),
+    )
+    .unwrap();
+    let bench = |scene: &Path, more: &[&OsStr]| {
+        let o = bench_1_4(scene, &reference, more);
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(
+            o.status.success(),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        stdout
+    };
+    let replaced = bench(&scene, &["--sampler".as_ref(), halton.as_ref()]);
+    let rows: Vec<&str> = replaced
+        .lines()
+        .filter(|l| l.starts_with("pbrt-rs"))
+        .collect();
+    assert_eq!(rows.len(), 2, "{replaced}");
+    assert!(
+        rows.iter().all(|l| l.starts_with("pbrt-rs (halton) ")),
+        "{replaced}"
+    );
+    let errors = |stdout: &str| -> Vec<String> {
+        stdout
+            .lines()
+            .filter(|l| l.starts_with("pbrt-rs"))
+            .map(|l| l.split_whitespace().rev().take(1).collect())
+            .collect()
+    };
+    assert_eq!(errors(&replaced), errors(&bench(&written, &[])));
+    assert_ne!(errors(&replaced), errors(&bench(&scene, &[])));
+}
