@@ -1,8 +1,12 @@
 //! Parsing throughput on a generated file of large float/int arrays
 //! (a 100k-triangle inline `trianglemesh` repeated). Run with
-//! `cargo bench -p pbrt-parser`; prints MB/s from memory and from a file.
+//! `cargo bench -p pbrt-parser`; prints MB/s from memory and from a file, each the best of
+//! five runs in wall time and in time on a CPU, then criterion's statistics of `parse_str` on
+//! one such mesh (wall time, with its spread over the samples).
 
 use std::time::Instant;
+
+use criterion::{Criterion, Throughput};
 
 use pbrt_parser::{parse_file, parse_str, Loc, ParamSet, ParserTarget};
 
@@ -97,4 +101,22 @@ fn main() {
         }
         println!();
     }
+    criterion_parse();
+}
+
+/// criterion's measurement of `parse_str` on one 100k-triangle mesh.
+fn criterion_parse() {
+    let text = mesh(100_000);
+    let mut c = Criterion::default().sample_size(10).configure_from_args();
+    let mut g = c.benchmark_group("parse");
+    g.throughput(Throughput::Bytes(text.len() as u64));
+    g.bench_function("trianglemesh_100k", |b| {
+        b.iter(|| {
+            let mut t = Count::default();
+            parse_str(&text, "bench.pbrt", &mut t).expect("generated text parses");
+            t.0
+        })
+    });
+    g.finish();
+    c.final_summary();
 }
