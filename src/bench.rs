@@ -72,7 +72,7 @@ fn render_point(
     spp: u32,
     how: &BenchRun,
 ) -> Result<BenchPoint, String> {
-    let render = || -> Result<(f64, u64, u64, Image), String> {
+    let render = || -> Result<(f64, u64, u64, Image, &'static str), String> {
         let start = Instant::now();
         let mut setup = load(scene, bench_options(spp, how))?;
         let taken = setup.sampler.samples_per_pixel();
@@ -83,15 +83,16 @@ fn render_point(
             taken,
             stats.total_rays(),
             image,
+            setup.sampler.name(),
         ))
     };
-    let (mut wall_s, taken, rays, image) = render()?;
+    let (mut wall_s, taken, rays, image, sampler) = render()?;
     for _ in 1..how.runs {
         wall_s = wall_s.min(render()?.0);
     }
     let rel_mse = imgdiff::diff(&image, reference)?.rel_mse;
     Ok(BenchPoint {
-        who: who(how),
+        who: who(how, sampler),
         spp: u32::try_from(taken).unwrap_or(u32::MAX),
         wall_s,
         rays,
@@ -109,12 +110,14 @@ fn bench_options(spp: u32, how: &BenchRun) -> Options {
     }
 }
 
-/// The name of pbrt-rs's points: `pbrt-rs`, or with another sampler than the scene's
-/// `pbrt-rs (halton)`.
-fn who(how: &BenchRun) -> String {
-    match how.sampler.as_deref().and_then(|d| d.split('"').nth(1)) {
-        Some(name) => format!("pbrt-rs ({name})"),
-        None => "pbrt-rs".into(),
+/// The name of pbrt-rs's points: `pbrt-rs`, or, when `how` replaces the scene's sampler,
+/// `pbrt-rs (halton)` after the sampler the render made (an unknown directive falls back to
+/// Halton, with a warning, as the render command does).
+fn who(how: &BenchRun, sampler: &str) -> String {
+    if how.sampler.is_some() {
+        format!("pbrt-rs ({sampler})")
+    } else {
+        "pbrt-rs".into()
     }
 }
 
@@ -302,15 +305,19 @@ pub fn equal_time_table(rows: &[EqualTime]) -> String {
     s
 }
 
-/// Loads `scene` for a benchmark; its errors become one message.
+/// Loads `scene` for a benchmark; its errors become one message, without the first one's
+/// `error: ` (the bench commands print their messages after one).
 fn load(scene: &Path, options: Options) -> Result<crate::scene::RenderSetup, String> {
     api::load_scene(scene, options)
         .map(|(setup, _)| setup)
         .map_err(|d| {
-            d.iter()
+            let text = d
+                .iter()
                 .map(ToString::to_string)
                 .collect::<Vec<_>>()
-                .join("\n")
+                .join("\n");
+            text.strip_prefix("error: ")
+                .map_or(text.clone(), str::to_string)
         })
 }
 
@@ -855,19 +862,32 @@ mod tests {
 
     #[test]
     fn points_are_named_after_a_replacing_sampler_and_stay_in_columns() {
-        let named = |sampler: Option<&str>| {
-            who(&BenchRun {
-                sampler: sampler.map(Into::into),
+        let named = |directive: Option<&str>, made: &str| {
+            let how = BenchRun {
+                sampler: directive.map(Into::into),
                 ..Default::default()
-            })
+            };
+            who(&how, made)
         };
-        assert_eq!(named(None), "pbrt-rs");
+        assert_eq!(named(None, "stratified"), "pbrt-rs");
         assert_eq!(
-            named(Some("Sampler \"sobol\" \"integer pixelsamples\" [4]")),
+            named(
+                Some("Sampler \"sobol\" \"integer pixelsamples\" [4]"),
+                "sobol"
+            ),
             "pbrt-rs (sobol)"
         );
+        assert_eq!(
+            named(Some("Sampler \"bogus\""), "halton"),
+            "pbrt-rs (halton)"
+        );
         let pts = [
-            point(&named(Some("Sampler \"02sequence\"")), 16, 0.25, 1e-3),
+            point(
+                &named(Some("Sampler \"02sequence\""), "02sequence"),
+                16,
+                0.25,
+                1e-3,
+            ),
             point("pbrt-v3", 16, 0.5, 2e-3),
         ];
         // Every column is padded to a fixed width, the first to the longest name

@@ -284,6 +284,19 @@ impl Sampler {
         }
     }
 
+    /// The sampler's name in scene files (`Sampler "halton"`).
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Sampler::Random(_) => "random",
+            Sampler::Stratified(_) => "stratified",
+            Sampler::Halton(_) => "halton",
+            Sampler::Sobol(_) => "sobol",
+            Sampler::ZeroTwo(_) => "02sequence",
+            Sampler::MaxMinDist(_) => "maxmindist",
+        }
+    }
+
     /// Prepares for camera samples that read at most `dims` dimensions each (more still
     /// work, only slower to set up): the Halton sampler makes only the digit permutations
     /// those need.
