@@ -195,7 +195,7 @@ pub fn check_writable(path: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// Reads an `.exr`, `.pfm` or `.png` image as linear RGB.
+/// Reads an `.exr`, `.pfm` or `.png` image as linear RGB; an error names the file.
 pub fn read_image(path: &Path) -> Result<Image, String> {
     match ImageFormat::from_path(path)? {
         ImageFormat::Exr => read_exr(path),

@@ -232,7 +232,7 @@ fn write_stdout(text: &str) -> ExitCode {
 }
 
 fn imgdiff_main(cli: ImgdiffCli) -> ExitCode {
-    let read = |p: &Path| imageio::read_image(p).map_err(|e| format!("{}: {e}", p.display()));
+    let read = |p: &Path| imageio::read_image(p);
     let (a, b) = match (read(&cli.a), read(&cli.b)) {
         (Ok(a), Ok(b)) => (a, b),
         (Err(e), _) | (_, Err(e)) => {
@@ -282,8 +282,7 @@ fn bench_main(cli: BenchCli) -> ExitCode {
         if cli.equal_time && cli.manifest.is_none() {
             return Err("--equal-time needs --manifest, for pbrt-v3's times".into());
         }
-        let reference = imageio::read_image(&cli.reference)
-            .map_err(|e| format!("{}: {e}", cli.reference.display()))?;
+        let reference = imageio::read_image(&cli.reference)?;
         let how = bench::BenchRun {
             seed: cli.seed,
             runs: cli.runs,

@@ -408,3 +408,26 @@ fn a_sampler_directive_replaces_the_scenes_for_every_point() {
     assert_eq!(errors(&replaced), errors(&bench(&written, &[])));
     assert_ne!(errors(&replaced), errors(&bench(&scene, &[])));
 }
+
+#[test]
+fn files_that_cannot_be_read_are_reported_once() {
+    let (_, reference, _) = fixture("unreadable", "0.3");
+    let missing = scratch().join("no_such_scene.pbrt");
+    let missing_image = scratch().join("no_such_image.exr");
+    let bench = |scene: &Path, reference: &Path| {
+        let o = bench_1_4(scene, reference, &[]);
+        assert!(!o.status.success());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    // Once "error:", and the file's name once
+    let stderr = bench(&missing, &reference);
+    assert!(
+        stderr.starts_with("error: cannot read scene file"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.matches("error:").count(), 1, "{stderr}");
+    assert_eq!(stderr.matches("no_such_scene.pbrt").count(), 1, "{stderr}");
+    let stderr = bench(&missing, &missing_image);
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert_eq!(stderr.matches("no_such_image.exr").count(), 1, "{stderr}");
+}

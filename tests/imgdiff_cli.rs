@@ -91,6 +91,24 @@ fn imgdiff_refuses_images_of_different_sizes() {
     );
 }
 
+#[test]
+fn an_unreadable_image_is_named_once() {
+    let present = scratch("present.exr");
+    imageio::write_image(&present, &Image::filled(2, 2, [1.0; 3])).unwrap();
+    for missing in ["absent.exr", "absent.png", "absent.pfm", "absent.tiff"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_pbrt-rs"))
+            .arg("imgdiff")
+            .arg(scratch(missing))
+            .arg(&present)
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.starts_with("error: "), "{stderr}");
+        assert_eq!(stderr.matches(missing).count(), 1, "{stderr}");
+    }
+}
+
 /// A reader that closes the pipe early (`pbrt-rs --cat big.pbrt | head`) ends the command
 /// without a panic.
 #[test]

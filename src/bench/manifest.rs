@@ -184,7 +184,7 @@ pub fn run(
     settings: &Settings,
     progress: &mut dyn FnMut(u32, &Row, f64),
 ) -> Result<Vec<Measured>, String> {
-    let read_image = |p: &Path| imageio::read_image(p).map_err(|e| format!("{}: {e}", p.display()));
+    let read_image = imageio::read_image;
     // Everything a row needs besides its render is checked before the first render, so that
     // a bad row does not end a long run at its end
     let mut references: HashMap<PathBuf, Image> = HashMap::new();
