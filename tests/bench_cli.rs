@@ -327,6 +327,13 @@ fn a_sampler_override_must_be_a_sampler_directive() {
     assert!(!out.exists());
 }
 
+/// Writes [`SCENE`] to `path` with its `Sampler` line replaced by `directive`.
+fn write_with_sampler(path: &Path, directive: &str) {
+    let own = "Sampler \"stratified\" \"integer xsamples\" [2] \"integer ysamples\" [2]";
+    assert!(SCENE.contains(own));
+    std::fs::write(path, SCENE.replace(own, directive)).unwrap();
+}
+
 #[test]
 fn a_sampler_override_renders_as_the_directive_in_the_scene_would() {
     // The same pixels as the scene with that Sampler line written in, others than the
@@ -337,14 +344,7 @@ fn a_sampler_override_renders_as_the_directive_in_the_scene_would() {
     let scene = dir.join("stratified.pbrt");
     std::fs::write(&scene, SCENE).unwrap();
     let written = dir.join("halton.pbrt");
-    std::fs::write(
-        &written,
-        SCENE.replace(
-            "Sampler \"stratified\" \"integer xsamples\" [2] \"integer ysamples\" [2]",
-            halton,
-        ),
-    )
-    .unwrap();
+    write_with_sampler(&written, halton);
     let image = |name: &str, args: &[&str], scene: &Path| {
         let out = dir.join(format!("{name}.exr"));
         render_quietly(scene, args, &out);
@@ -370,14 +370,7 @@ fn a_sampler_directive_replaces_the_scenes_for_every_point() {
     let (scene, reference, _) = fixture("other_sampler", "0.3");
     let halton = "Sampler \"halton\" \"integer pixelsamples\" [1]";
     let written = scratch().join("other_sampler_halton.pbrt");
-    std::fs::write(
-        &written,
-        SCENE.replace(
-            "Sampler \"stratified\" \"integer xsamples\" [2] \"integer ysamples\" [2]",
-            halton,
-        ),
-    )
-    .unwrap();
+    write_with_sampler(&written, halton);
     let bench = |scene: &Path, more: &[&OsStr]| {
         let o = bench_1_4(scene, &reference, more);
         let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
