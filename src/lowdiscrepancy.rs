@@ -258,6 +258,13 @@ impl DigitPairs {
         )
     }
 
+    /// [`radical_inverse`]`(1, a)`: base 3, without the dispatch on the base.
+    #[must_use]
+    #[inline]
+    pub fn radical_inverse_base_3(&self, a: u64) -> f32 {
+        plain::<3>(self, 1, a)
+    }
+
     /// [`radical_inverse`]`(base_index, a)`.
     #[must_use]
     #[inline]

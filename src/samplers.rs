@@ -443,6 +443,9 @@ impl Sampler {
             Sampler::Stratified(s) => s.pixel.get_2d(),
             Sampler::Halton(s) => {
                 let (index, dim) = s.global.next_2d();
+                if dim == 0 {
+                    return s.position_in_pixel(index);
+                }
                 Vec2::new(
                     s.sample_dimension(index, dim),
                     s.sample_dimension(index, dim + 1),
@@ -1088,6 +1091,22 @@ impl HaltonSampler {
         (self.offset_for_current_pixel + sample_num as i64 * self.sample_stride) as u64
     }
 
+    /// Dimensions 0 and 1 of global sample `index`, the sample's position in its pixel: what
+    /// [`HaltonSampler::sample_dimension`] gives for them, without its dispatch on the
+    /// dimension and the base.
+    #[inline]
+    fn position_in_pixel(&self, index: u64) -> Vec2 {
+        if self.sample_at_pixel_center {
+            return Vec2::splat(0.5);
+        }
+        Vec2::new(
+            radical_inverse(0, index >> self.base_exponents[0]),
+            self.tables
+                .pairs
+                .radical_inverse_base_3(index / self.base_scales[1] as u64),
+        )
+    }
+
     /// Dimension `dim` of global sample `index`.
     ///
     /// pbrt-v3 aborts past dimension 999 (no more permutations); here such dimensions wrap
@@ -1603,6 +1622,33 @@ mod tests {
         expected.sort_unstable();
         got.sort_unstable();
         assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn halton_position_in_pixel_is_its_first_two_dimensions() {
+        let mut rng = Rng::with_sequence(9);
+        for (res, center) in [
+            (IVec2::new(400, 400), false),
+            (IVec2::new(7, 300), false),
+            (IVec2::new(1, 1), false),
+            (IVec2::new(640, 480), true),
+        ] {
+            let h = HaltonSampler::new(16, res, center, 0);
+            for k in 0..5000u64 {
+                let index = if k < 100 {
+                    k
+                } else {
+                    (u64::from(rng.uniform_u32()) << 8) | u64::from(rng.uniform_u32() >> 24)
+                };
+                let p = h.position_in_pixel(index);
+                let want = [h.sample_dimension(index, 0), h.sample_dimension(index, 1)];
+                assert_eq!(
+                    p.to_array().map(f32::to_bits),
+                    want.map(f32::to_bits),
+                    "{index}"
+                );
+            }
+        }
     }
 
     #[test]
