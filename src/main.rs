@@ -232,8 +232,7 @@ fn write_stdout(text: &str) -> ExitCode {
 }
 
 fn imgdiff_main(cli: ImgdiffCli) -> ExitCode {
-    let read = |p: &Path| imageio::read_image(p);
-    let (a, b) = match (read(&cli.a), read(&cli.b)) {
+    let (a, b) = match (imageio::read_image(&cli.a), imageio::read_image(&cli.b)) {
         (Ok(a), Ok(b)) => (a, b),
         (Err(e), _) | (_, Err(e)) => {
             eprintln!("error: {e}");
