@@ -316,8 +316,10 @@ fn load(scene: &Path, options: Options) -> Result<crate::scene::RenderSetup, Str
                 .map(ToString::to_string)
                 .collect::<Vec<_>>()
                 .join("\n");
-            text.strip_prefix("error: ")
-                .map_or(text.clone(), str::to_string)
+            match text.strip_prefix("error: ") {
+                Some(rest) => rest.to_string(),
+                None => text,
+            }
         })
 }
 

@@ -1091,20 +1091,29 @@ impl HaltonSampler {
         (self.offset_for_current_pixel + sample_num as i64 * self.sample_stride) as u64
     }
 
-    /// Dimensions 0 and 1 of global sample `index`, the sample's position in its pixel: what
-    /// [`HaltonSampler::sample_dimension`] gives for them, without its dispatch on the
-    /// dimension and the base.
+    /// Dimensions 0 and 1 of global sample `index`, the sample's position in its pixel, for a
+    /// caller that knows it is at dimension 0: no dispatch on the dimension and the base.
     #[inline]
     fn position_in_pixel(&self, index: u64) -> Vec2 {
-        if self.sample_at_pixel_center {
-            return Vec2::splat(0.5);
-        }
         Vec2::new(
-            radical_inverse(0, index >> self.base_exponents[0]),
+            self.pixel_dimension::<0>(index),
+            self.pixel_dimension::<1>(index),
+        )
+    }
+
+    /// Dimension `DIM` (0 or 1) of global sample `index`: the radical inverse, in base 2 or
+    /// 3, of the index without its digits that pick the pixel.
+    #[inline(always)]
+    fn pixel_dimension<const DIM: usize>(&self, index: u64) -> f32 {
+        if self.sample_at_pixel_center {
+            0.5
+        } else if DIM == 0 {
+            radical_inverse(0, index >> self.base_exponents[0])
+        } else {
             self.tables
                 .pairs
-                .radical_inverse_base_3(index / self.base_scales[1] as u64),
-        )
+                .radical_inverse_base_3(index / self.base_scales[1] as u64)
+        }
     }
 
     /// Dimension `dim` of global sample `index`.
@@ -1112,15 +1121,9 @@ impl HaltonSampler {
     /// pbrt-v3 aborts past dimension 999 (no more permutations); here such dimensions wrap
     /// around onto dimensions 2..999.
     fn sample_dimension(&self, index: u64, dim: usize) -> f32 {
-        if self.sample_at_pixel_center && dim < 2 {
-            return 0.5;
-        }
         match dim {
-            0 => radical_inverse(0, index >> self.base_exponents[0]),
-            1 => self
-                .tables
-                .pairs
-                .radical_inverse(1, index / self.base_scales[1] as u64),
+            0 => self.pixel_dimension::<0>(index),
+            1 => self.pixel_dimension::<1>(index),
             _ => {
                 let dim = if dim < PRIME_TABLE_SIZE {
                     dim
@@ -1640,8 +1643,17 @@ mod tests {
                 } else {
                     (u64::from(rng.uniform_u32()) << 8) | u64::from(rng.uniform_u32() >> 24)
                 };
+                // The position get_2d reads at dimension 0, against the dimension-by-dimension
+                // path and pbrt-v3's generic radical inverse
                 let p = h.position_in_pixel(index);
                 let want = [h.sample_dimension(index, 0), h.sample_dimension(index, 1)];
+                if !center {
+                    let generic = [
+                        radical_inverse(0, index >> h.base_exponents[0]),
+                        radical_inverse(1, index / h.base_scales[1] as u64),
+                    ];
+                    assert_eq!(want.map(f32::to_bits), generic.map(f32::to_bits), "{index}");
+                }
                 assert_eq!(
                     p.to_array().map(f32::to_bits),
                     want.map(f32::to_bits),
