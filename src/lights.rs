@@ -29,7 +29,7 @@ use crate::sampling::{
     uniform_sample_cone, uniform_sample_sphere, uniform_sphere_pdf,
 };
 use crate::shapes::{Shape, ShapeSampleCache};
-use crate::spectrum::Spectrum;
+use crate::spectrum::{self, Spectrum};
 
 /// The largest `f32` below one (pbrt-v3's `OneMinusEpsilon`).
 const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON * 0.5;
@@ -349,6 +349,16 @@ impl Light {
         match self {
             Light::Point(_) | Light::Spot(_) | Light::Distant(_) => 0.0,
             Light::DiffuseArea(al) => al.shape.pdf(reference, wi),
+        }
+    }
+
+    /// Whether the light emits nothing. Unlike a test of [`Light::power`], it holds before
+    /// [`Light::preprocess`], which a distant light's power waits for.
+    #[must_use]
+    pub fn is_dark(&self) -> bool {
+        match self {
+            Light::Distant(dl) => spectrum::is_black(dl.l),
+            _ => spectrum::is_black(self.power()),
         }
     }
 

@@ -446,11 +446,18 @@ fn zero_area_area_light() {
 
 #[test]
 fn light_with_zero_power() {
-    renders_with_warning(
+    let stderr = renders_with_warning(
         "zero_power_light.pbrt",
         "zero_power_light.pbrt:7:1",
         "light has zero power",
     );
+    // A black distant light is dark too; a bright one is not, although its power, which
+    // needs the scene's radius, is not known while the scene is read
+    assert!(
+        stderr.contains("zero_power_light.pbrt:8:1: light has zero power"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("zero_power_light.pbrt:9:1"), "{stderr}");
 }
 
 // Interrupted and partial renders

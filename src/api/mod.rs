@@ -657,7 +657,7 @@ impl ParserTarget for SceneBuilder {
         };
         self.report_unused(&params);
         if let Some(light) = light {
-            if spectrum::is_black(light.power()) {
+            if light.is_dark() {
                 self.warn(loc, "light has zero power");
             }
             if self.current_instance.is_some() {
