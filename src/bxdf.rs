@@ -263,13 +263,6 @@ impl Bxdf {
         }
     }
 
-    /// Whether this lobe is selected by the filter `flags` (pbrt-v3 `MatchesFlags`).
-    #[must_use]
-    #[inline]
-    pub fn matches_flags(&self, flags: BxdfType) -> bool {
-        flags.contains(self.bxdf_type())
-    }
-
     /// Value for the local-frame directions (z is the normal); zero for specular lobes,
     /// which are delta distributions reached only through [`Bxdf::sample_f`].
     #[must_use]
@@ -400,6 +393,9 @@ pub struct Bsdf {
     /// evaluated without them ([`Bsdf::f`]), so it makes them only when sampled or asked.
     frame: Option<(Vec3, Vec3)>,
     bxdfs: [Option<Bxdf>; Bsdf::MAX_BXDFS],
+    /// Each lobe's [`Bxdf::bxdf_type`], kept so that choosing lobes by type reads no lobe;
+    /// [`Bsdf::NO_LOBE`] where there is none, which no filter contains.
+    types: [BxdfType; Bsdf::MAX_BXDFS],
     count: usize,
     /// Whether every lobe is Lambertian, whose value does not depend on the directions.
     lambertian: bool,
@@ -407,6 +403,9 @@ pub struct Bsdf {
 
 impl Bsdf {
     pub const MAX_BXDFS: usize = 2;
+
+    /// The type of an empty slot: bits beyond [`BxdfType::ALL`], in no filter.
+    const NO_LOBE: BxdfType = BxdfType(u8::MAX);
 
     /// An empty BSDF in the shading frame of `si` (`ss = normalize(shading.dpdu)`,
     /// `ts = ns x ss`, see [`Bsdf::frame`]); never NaN even for degenerate frames.
@@ -430,6 +429,7 @@ impl Bsdf {
             dpdu: si.shading.dpdu,
             frame: None,
             bxdfs: [None; Bsdf::MAX_BXDFS],
+            types: [Bsdf::NO_LOBE; Bsdf::MAX_BXDFS],
             count: 0,
             lambertian: true,
         }
@@ -443,6 +443,7 @@ impl Bsdf {
     pub fn add(&mut self, b: Bxdf) {
         assert!(self.count < Bsdf::MAX_BXDFS, "too many BxDFs in one BSDF");
         self.bxdfs[self.count] = Some(b);
+        self.types[self.count] = b.bxdf_type();
         self.count += 1;
         self.lambertian &= matches!(b, Bxdf::Lambertian { .. });
         if !self.lambertian && self.frame.is_none() {
@@ -470,7 +471,21 @@ impl Bsdf {
     /// How many lobes match the filter `flags`.
     #[must_use]
     pub fn num_components(&self, flags: BxdfType) -> usize {
-        self.bxdfs().filter(|b| b.matches_flags(flags)).count()
+        self.types.iter().filter(|&&t| flags.contains(t)).count()
+    }
+
+    /// The lobes matching the filter `flags`, in order, with their types.
+    fn matching(&self, flags: BxdfType) -> impl Iterator<Item = (BxdfType, &Bxdf)> + '_ {
+        self.types
+            .iter()
+            .zip(&self.bxdfs)
+            .filter_map(move |(&t, b)| {
+                if flags.contains(t) {
+                    b.as_ref().map(|b| (t, b))
+                } else {
+                    None
+                }
+            })
     }
 
     /// World-space vector in the local shading frame.
@@ -495,9 +510,9 @@ impl Bsdf {
         } else {
             BxdfType::TRANSMISSION
         };
-        self.bxdfs()
-            .filter(|b| b.matches_flags(flags) && b.bxdf_type().intersects(side))
-            .map(|b| b.f(wo, wi))
+        self.matching(flags)
+            .filter(|(t, _)| t.intersects(side))
+            .map(|(_, b)| b.f(wo, wi))
             .sum()
     }
 
@@ -536,7 +551,7 @@ impl Bsdf {
             return None;
         }
         let comp = ((u.x * matching as f32).floor() as usize).min(matching - 1);
-        let bxdf = self.bxdfs().filter(|b| b.matches_flags(flags)).nth(comp)?;
+        let (bxdf_type, bxdf) = self.matching(flags).nth(comp)?;
 
         // Remap the first sample dimension to [0, 1)
         let u_remapped = Vec2::new(
@@ -556,14 +571,14 @@ impl Bsdf {
         }
         let wi = s.wi;
         let wi_world = to_world(frame, self.ns, wi);
-        let specular = bxdf.bxdf_type().contains(BxdfType::SPECULAR);
+        let specular = bxdf_type.contains(BxdfType::SPECULAR);
 
         // Overall pdf over all matching BxDFs
         if !specular && matching > 1 {
             s.pdf += self
-                .bxdfs()
-                .filter(|b| !std::ptr::eq(*b, bxdf) && b.matches_flags(flags))
-                .map(|b| b.pdf(wo, wi))
+                .matching(flags)
+                .filter(|(_, b)| !std::ptr::eq(*b, bxdf))
+                .map(|(_, b)| b.pdf(wo, wi))
                 .sum::<f32>();
         }
         if matching > 1 {
@@ -592,9 +607,10 @@ impl Bsdf {
             return 0.0;
         }
         let (sum, n) = self
-            .bxdfs()
-            .filter(|b| b.matches_flags(flags))
-            .fold((0.0f32, 0usize), |(s, n), b| (s + b.pdf(wo, wi), n + 1));
+            .matching(flags)
+            .fold((0.0f32, 0usize), |(s, n), (_, b)| {
+                (s + b.pdf(wo, wi), n + 1)
+            });
         if n > 0 {
             sum / n as f32
         } else {
@@ -605,8 +621,8 @@ impl Bsdf {
     /// Whether any lobe is specular.
     #[must_use]
     pub fn has_specular(&self) -> bool {
-        self.bxdfs()
-            .any(|b| b.bxdf_type().contains(BxdfType::SPECULAR))
+        self.matching(BxdfType::ALL)
+            .any(|(t, _)| t.contains(BxdfType::SPECULAR))
     }
 
     /// Whether the BSDF scatters nothing (no lobe, or only black ones).
