@@ -12,7 +12,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughpu
 use glam::IVec2;
 use pbrt_rs::api::{load_scene, Options};
 use pbrt_rs::geometry::Ray;
-use pbrt_rs::samplers::{CameraSample, Sampler};
+use pbrt_rs::samplers::{CameraSample, Sampler, Sampling};
 use pbrt_rs::scene::RenderSetup;
 
 const SCENE: &str = concat!(

@@ -22,7 +22,7 @@ use crate::api::{self, Options};
 use crate::imageio::{self, Image};
 use crate::imgdiff;
 use crate::integrator::{self, Progress};
-use crate::samplers::balanced_grid;
+use crate::samplers::{balanced_grid, Sampling};
 use crate::skip::Skips;
 
 /// One measured point of a convergence curve.

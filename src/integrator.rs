@@ -18,7 +18,7 @@ use crate::film::{Bounds2i, Film, FilmTile};
 use crate::geometry::Ray;
 use crate::interaction::SurfaceInteraction;
 use crate::lights::Light;
-use crate::samplers::{CameraSample, Sampler};
+use crate::samplers::{CameraSample, Sampler, Sampling};
 use crate::scene::RenderSetup;
 use crate::skip::{SceneNeeds, Skips};
 use crate::spectrum::{is_black, luminance, Spectrum};
@@ -231,6 +231,24 @@ impl Whitted<'_> {
             let (unread_1d, unread_2d) = unread_dimensions(setup.skips, &setup.needs);
             sampler.set_unread_dimensions(unread_1d, unread_2d);
         }
+        match &mut sampler {
+            Sampler::Random(s) => self.render_tile_with(s, bounds, cancel),
+            Sampler::Stratified(s) => self.render_tile_with(s, bounds, cancel),
+            Sampler::Halton(s) => self.render_tile_with(s, bounds, cancel),
+            Sampler::Sobol(s) => self.render_tile_with(s, bounds, cancel),
+            Sampler::ZeroTwo(s) => self.render_tile_with(s, bounds, cancel),
+            Sampler::MaxMinDist(s) => self.render_tile_with(s, bounds, cancel),
+        }
+    }
+
+    /// [`Whitted::render_tile`] with the tile's sampler, compiled for each kind of sampler.
+    fn render_tile_with<S: Sampling>(
+        &self,
+        sampler: &mut S,
+        bounds: Bounds2i,
+        cancel: &AtomicBool,
+    ) -> (FilmTile, RenderStats) {
+        let setup = self.setup;
         let mut film_tile = setup.film.tile(bounds);
         let mut stats = RenderStats::default();
         if cancel.load(Ordering::Relaxed) {
@@ -258,14 +276,14 @@ impl Whitted<'_> {
                 }
                 if !read_ahead {
                     loop {
-                        let camera_sample = self.camera_sample(&mut sampler, pixel);
+                        let camera_sample = self.camera_sample(sampler, pixel);
                         let (ray, weight) = setup.camera.generate_ray(&camera_sample);
                         self.shade(
                             pixel,
                             &camera_sample,
                             ray,
                             weight,
-                            &mut sampler,
+                            sampler,
                             &mut film_tile,
                             &mut stats,
                         );
@@ -283,7 +301,7 @@ impl Whitted<'_> {
                     let mut camera_samples = [CameraSample::default(); CAMERA_BATCH];
                     for (k, camera_sample) in camera_samples[..n].iter_mut().enumerate() {
                         sampler.set_sample_number(first + k as u64);
-                        *camera_sample = self.camera_sample(&mut sampler, pixel);
+                        *camera_sample = self.camera_sample(sampler, pixel);
                     }
                     // (Their weights are all 1, as `generate_ray`'s)
                     let rays = setup.camera.generate_rays(&camera_samples);
@@ -295,7 +313,7 @@ impl Whitted<'_> {
                             &camera_samples[k],
                             rays[k],
                             1.0,
-                            &mut sampler,
+                            sampler,
                             &mut film_tile,
                             &mut stats,
                         );
@@ -308,7 +326,7 @@ impl Whitted<'_> {
     }
 
     /// The next camera sample of `pixel`, leaving out what the camera does not read.
-    fn camera_sample(&self, sampler: &mut Sampler, pixel: IVec2) -> CameraSample {
+    fn camera_sample(&self, sampler: &mut impl Sampling, pixel: IVec2) -> CameraSample {
         let setup = self.setup;
         if setup.skips.samples {
             sampler.get_camera_sample_for(pixel, setup.needs.camera_time, setup.needs.camera_lens)
@@ -326,7 +344,7 @@ impl Whitted<'_> {
         camera_sample: &CameraSample,
         mut ray: Ray,
         weight: f32,
-        sampler: &mut Sampler,
+        sampler: &mut impl Sampling,
         film_tile: &mut FilmTile,
         stats: &mut RenderStats,
     ) {
@@ -349,7 +367,7 @@ impl Whitted<'_> {
     fn li(
         &self,
         ray: &mut Ray,
-        sampler: &mut Sampler,
+        sampler: &mut impl Sampling,
         depth: i32,
         stats: &mut RenderStats,
     ) -> Spectrum {
@@ -446,7 +464,7 @@ impl Whitted<'_> {
         si: &SurfaceInteraction,
         bsdf: &Bsdf,
         kind: BxdfType,
-        sampler: &mut Sampler,
+        sampler: &mut impl Sampling,
         depth: i32,
         stats: &mut RenderStats,
     ) -> Spectrum {

@@ -11,7 +11,7 @@
 //!
 //! The renderer drives a sampler the way pbrt-v3's `SamplerIntegrator::Render` does: one
 //! [`Sampler::clone_seeded`] per tile with the tile index as seed, then for each pixel
-//! [`Sampler::start_pixel`] and a `loop { get_camera_sample, get_1d/get_2d ...;
+//! [`Sampling::start_pixel`] and a `loop { get_camera_sample, get_1d/get_2d ...;
 //! if !start_next_sample() { break } }`.
 //!
 //! `seed` (pbrt-rs's `--seed`) is mixed into every random stream with
@@ -271,19 +271,6 @@ impl Sampler {
         (Sampler::MaxMinDist(s), warning)
     }
 
-    /// Samples taken in each pixel.
-    #[must_use]
-    pub fn samples_per_pixel(&self) -> u64 {
-        match self {
-            Sampler::Random(s) => s.spp,
-            Sampler::Stratified(s) => s.pixel.spp,
-            Sampler::Halton(s) => s.global.spp,
-            Sampler::Sobol(s) => s.global.spp,
-            Sampler::ZeroTwo(s) => s.pixel.spp,
-            Sampler::MaxMinDist(s) => s.pixel.spp,
-        }
-    }
-
     /// The sampler's name in scene files (`Sampler "halton"`).
     #[must_use]
     pub fn name(&self) -> &'static str {
@@ -347,190 +334,55 @@ impl Sampler {
         pixel.unread_1d = unread_1d;
         pixel.unread_2d = unread_2d;
     }
+}
+
+/// What rendering draws from a sampler, sample by sample. Each kind of sampler implements
+/// it, and so does [`Sampler`], by dispatching on its kind; the render loop is generic over
+/// it and runs on the tile's sampler kind itself, with no dispatch per sample.
+pub trait Sampling {
+    /// Samples taken in each pixel.
+    fn samples_per_pixel(&self) -> u64;
 
     /// Starts sampling pixel `p` at its sample 0.
-    pub fn start_pixel(&mut self, p: IVec2) {
-        match self {
-            Sampler::Random(s) => {
-                s.pixel = p;
-                s.sample_index = 0;
-            }
-            Sampler::Stratified(s) => s.start_pixel(p),
-            Sampler::Halton(s) => {
-                s.global.start_pixel(p);
-                s.global.interval_sample_index = s.index_for_sample(0);
-            }
-            Sampler::Sobol(s) => {
-                s.global.start_pixel(p);
-                s.global.interval_sample_index = s.index_for_sample(0);
-            }
-            Sampler::ZeroTwo(s) => s.start_pixel(p),
-            Sampler::MaxMinDist(s) => s.start_pixel(p),
-        }
-    }
+    fn start_pixel(&mut self, p: IVec2);
 
     /// Moves to the pixel's next sample; `false` once all samples were taken.
-    pub fn start_next_sample(&mut self) -> bool {
-        match self {
-            Sampler::Random(s) => {
-                s.sample_index += 1;
-                s.sample_index < s.spp
-            }
-            Sampler::Stratified(s) => s.pixel.start_next_sample(),
-            Sampler::Halton(s) => {
-                let next = s.global.sample_index + 1;
-                s.global.interval_sample_index = s.index_for_sample(next);
-                s.global.advance_to(next)
-            }
-            Sampler::Sobol(s) => {
-                let next = s.global.sample_index + 1;
-                s.global.interval_sample_index = s.index_for_sample(next);
-                s.global.advance_to(next)
-            }
-            Sampler::ZeroTwo(s) => s.pixel.start_next_sample(),
-            Sampler::MaxMinDist(s) => s.pixel.start_next_sample(),
-        }
-    }
+    fn start_next_sample(&mut self) -> bool;
 
     /// Jumps to sample `n` of the current pixel; `false` if `n` is past the last sample.
-    pub fn set_sample_number(&mut self, n: u64) -> bool {
-        match self {
-            Sampler::Random(s) => {
-                s.sample_index = n;
-                n < s.spp
-            }
-            Sampler::Stratified(s) => s.pixel.set_sample_number(n),
-            Sampler::Halton(s) => {
-                s.global.interval_sample_index = s.index_for_sample(n);
-                s.global.advance_to(n)
-            }
-            Sampler::Sobol(s) => {
-                s.global.interval_sample_index = s.index_for_sample(n);
-                s.global.advance_to(n)
-            }
-            Sampler::ZeroTwo(s) => s.pixel.set_sample_number(n),
-            Sampler::MaxMinDist(s) => s.pixel.set_sample_number(n),
-        }
-    }
+    fn set_sample_number(&mut self, n: u64) -> bool;
 
     /// The next 1D sample dimension, in `[0, 1)`.
-    pub fn get_1d(&mut self) -> f32 {
-        match self {
-            Sampler::Random(s) => s.rng.uniform_f32(),
-            Sampler::Stratified(s) => s.pixel.get_1d(),
-            Sampler::Halton(s) => {
-                let (index, dim) = s.global.next_1d();
-                s.sample_dimension(index, dim)
-            }
-            Sampler::Sobol(s) => {
-                let (index, dim) = s.global.next_1d();
-                s.sample_dimension(index, dim)
-            }
-            Sampler::ZeroTwo(s) => s.pixel.get_1d(),
-            Sampler::MaxMinDist(s) => s.pixel.get_1d(),
-        }
-    }
+    fn get_1d(&mut self) -> f32;
 
     /// The next 2D sample dimension, in `[0, 1)^2`.
-    pub fn get_2d(&mut self) -> Vec2 {
-        match self {
-            Sampler::Random(s) => {
-                // pbrt-v3 uses a braced initialiser here: x is drawn first.
-                let x = s.rng.uniform_f32();
-                let y = s.rng.uniform_f32();
-                Vec2::new(x, y)
-            }
-            Sampler::Stratified(s) => s.pixel.get_2d(),
-            Sampler::Halton(s) => {
-                let (index, dim) = s.global.next_2d();
-                if dim == 0 {
-                    return s.position_in_pixel(index);
-                }
-                Vec2::new(
-                    s.sample_dimension(index, dim),
-                    s.sample_dimension(index, dim + 1),
-                )
-            }
-            Sampler::Sobol(s) => {
-                let (index, dim) = s.global.next_2d();
-                Vec2::new(
-                    s.sample_dimension(index, dim),
-                    s.sample_dimension(index, dim + 1),
-                )
-            }
-            Sampler::ZeroTwo(s) => s.pixel.get_2d(),
-            Sampler::MaxMinDist(s) => s.pixel.get_2d(),
-        }
-    }
+    fn get_2d(&mut self) -> Vec2;
 
-    /// Consumes the next 1D dimension exactly as [`Sampler::get_1d`] does (the same
-    /// dimension counter, the same generator draws), without computing its value: for a sample
-    /// nothing reads, so that every later sample stays what it would have been.
-    pub fn skip_1d(&mut self) {
-        match self {
-            Sampler::Random(s) => {
-                s.rng.uniform_u32();
-            }
-            Sampler::Stratified(s) => s.pixel.skip_1d(),
-            Sampler::Halton(s) => {
-                s.global.next_1d();
-            }
-            Sampler::Sobol(s) => {
-                s.global.next_1d();
-            }
-            Sampler::ZeroTwo(s) => s.pixel.skip_1d(),
-            Sampler::MaxMinDist(s) => s.pixel.skip_1d(),
-        }
-    }
+    /// Consumes the next 1D dimension exactly as [`Sampling::get_1d`] does (the same
+    /// dimension counter, the same generator draws), without computing its value: for a
+    /// sample nothing reads, so that every later sample stays what it would have been.
+    fn skip_1d(&mut self);
 
-    /// Consumes the next 2D dimension exactly as [`Sampler::get_2d`] does, without computing
-    /// its value (see [`Sampler::skip_1d`]).
-    #[inline]
-    pub fn skip_2d(&mut self) {
-        self.skip_2d_n(1);
-    }
-
-    /// [`Sampler::skip_2d`] `n` times, with one dispatch on the sampler's kind.
-    #[inline]
-    pub fn skip_2d_n(&mut self, n: usize) {
-        match self {
-            Sampler::Random(s) => {
-                for _ in 0..n {
-                    s.rng.uniform_u32();
-                    s.rng.uniform_u32();
-                }
-            }
-            Sampler::Stratified(s) => (0..n).for_each(|_| s.pixel.skip_2d()),
-            Sampler::Halton(s) => (0..n).for_each(|_| {
-                s.global.next_2d();
-            }),
-            Sampler::Sobol(s) => (0..n).for_each(|_| {
-                s.global.next_2d();
-            }),
-            Sampler::ZeroTwo(s) => (0..n).for_each(|_| s.pixel.skip_2d()),
-            Sampler::MaxMinDist(s) => (0..n).for_each(|_| s.pixel.skip_2d()),
-        }
-    }
+    /// [`Sampling::skip_2d`] `n` times.
+    fn skip_2d_n(&mut self, n: usize);
 
     /// Whether the camera samples of a pixel's samples may all be read before any of them is
     /// shaded: true when reading a camera sample never draws from a generator that later
     /// dimensions draw from too, so every value read is the same in either order. The
     /// random sampler draws everything from one generator; a pixel sampler draws from its
     /// generator past its tables, which must then hold the camera's two 2D dimensions.
-    #[must_use]
-    pub fn camera_samples_read_ahead(&self) -> bool {
-        match self {
-            Sampler::Random(_) => false,
-            Sampler::Halton(_) | Sampler::Sobol(_) => true,
-            Sampler::Stratified(StratifiedSampler { pixel, .. })
-            | Sampler::ZeroTwo(ZeroTwoSampler { pixel, .. })
-            | Sampler::MaxMinDist(MaxMinDistSampler { pixel, .. }) => pixel.n_dimensions >= 2,
-        }
+    fn camera_samples_read_ahead(&self) -> bool;
+
+    /// Consumes the next 2D dimension exactly as [`Sampling::get_2d`] does, without
+    /// computing its value (see [`Sampling::skip_1d`]).
+    #[inline]
+    fn skip_2d(&mut self) {
+        self.skip_2d_n(1);
     }
 
     /// Consumes a camera sample's dimensions without reading them, as
-    /// [`Sampler::get_camera_sample`] would consume them.
-    pub fn skip_camera_sample(&mut self) {
+    /// [`Sampling::get_camera_sample`] would consume them.
+    fn skip_camera_sample(&mut self) {
         self.skip_2d();
         self.skip_1d();
         self.skip_2d();
@@ -538,19 +390,14 @@ impl Sampler {
 
     /// pbrt-v3 `GetCameraSample`: film position `p_raster + get_2d()`, then time `get_1d()`,
     /// then lens `get_2d()`.
-    pub fn get_camera_sample(&mut self, p_raster: IVec2) -> CameraSample {
+    fn get_camera_sample(&mut self, p_raster: IVec2) -> CameraSample {
         self.get_camera_sample_for(p_raster, true, true)
     }
 
-    /// [`Sampler::get_camera_sample`] that consumes the time and lens dimensions without
+    /// [`Sampling::get_camera_sample`] that consumes the time and lens dimensions without
     /// computing them when the camera does not read them (`time` / `lens` false): they are
     /// then 0. The film position and every later sample are unchanged.
-    pub fn get_camera_sample_for(
-        &mut self,
-        p_raster: IVec2,
-        time: bool,
-        lens: bool,
-    ) -> CameraSample {
+    fn get_camera_sample_for(&mut self, p_raster: IVec2, time: bool, lens: bool) -> CameraSample {
         let p_film = p_raster.as_vec2() + self.get_2d();
         let time = if time {
             self.get_1d()
@@ -571,6 +418,231 @@ impl Sampler {
         }
     }
 }
+
+/// Calls `$call` on the sampler of whichever kind `$sampler` holds, bound to `$s`.
+macro_rules! dispatch {
+    ($sampler:expr, $s:ident => $call:expr) => {
+        match $sampler {
+            Sampler::Random($s) => $call,
+            Sampler::Stratified($s) => $call,
+            Sampler::Halton($s) => $call,
+            Sampler::Sobol($s) => $call,
+            Sampler::ZeroTwo($s) => $call,
+            Sampler::MaxMinDist($s) => $call,
+        }
+    };
+}
+
+impl Sampling for Sampler {
+    fn samples_per_pixel(&self) -> u64 {
+        dispatch!(self, s => s.samples_per_pixel())
+    }
+
+    fn start_pixel(&mut self, p: IVec2) {
+        dispatch!(self, s => s.start_pixel(p));
+    }
+
+    fn start_next_sample(&mut self) -> bool {
+        dispatch!(self, s => s.start_next_sample())
+    }
+
+    fn set_sample_number(&mut self, n: u64) -> bool {
+        dispatch!(self, s => s.set_sample_number(n))
+    }
+
+    fn get_1d(&mut self) -> f32 {
+        dispatch!(self, s => s.get_1d())
+    }
+
+    fn get_2d(&mut self) -> Vec2 {
+        dispatch!(self, s => s.get_2d())
+    }
+
+    fn skip_1d(&mut self) {
+        dispatch!(self, s => s.skip_1d());
+    }
+
+    fn skip_2d_n(&mut self, n: usize) {
+        dispatch!(self, s => s.skip_2d_n(n));
+    }
+
+    fn camera_samples_read_ahead(&self) -> bool {
+        dispatch!(self, s => s.camera_samples_read_ahead())
+    }
+}
+
+impl Sampling for RandomSampler {
+    fn samples_per_pixel(&self) -> u64 {
+        self.spp
+    }
+
+    fn start_pixel(&mut self, p: IVec2) {
+        self.pixel = p;
+        self.sample_index = 0;
+    }
+
+    fn start_next_sample(&mut self) -> bool {
+        self.sample_index += 1;
+        self.sample_index < self.spp
+    }
+
+    fn set_sample_number(&mut self, n: u64) -> bool {
+        self.sample_index = n;
+        n < self.spp
+    }
+
+    #[inline]
+    fn get_1d(&mut self) -> f32 {
+        self.rng.uniform_f32()
+    }
+
+    #[inline]
+    fn get_2d(&mut self) -> Vec2 {
+        // pbrt-v3 uses a braced initialiser here: x is drawn first.
+        let x = self.rng.uniform_f32();
+        let y = self.rng.uniform_f32();
+        Vec2::new(x, y)
+    }
+
+    #[inline]
+    fn skip_1d(&mut self) {
+        self.rng.uniform_u32();
+    }
+
+    #[inline]
+    fn skip_2d_n(&mut self, n: usize) {
+        for _ in 0..2 * n {
+            self.rng.uniform_u32();
+        }
+    }
+
+    fn camera_samples_read_ahead(&self) -> bool {
+        false
+    }
+}
+
+/// [`Sampling`] for a sampler of per-pixel tables (its [`PixelSamples`] in `pixel`), which
+/// fills them with its own `fill_tables`.
+macro_rules! pixel_sampling {
+    ($kind:ty) => {
+        impl Sampling for $kind {
+            fn samples_per_pixel(&self) -> u64 {
+                self.pixel.spp
+            }
+
+            fn start_pixel(&mut self, _p: IVec2) {
+                self.fill_tables();
+                self.pixel.start();
+            }
+
+            fn start_next_sample(&mut self) -> bool {
+                self.pixel.start_next_sample()
+            }
+
+            fn set_sample_number(&mut self, n: u64) -> bool {
+                self.pixel.set_sample_number(n)
+            }
+
+            #[inline]
+            fn get_1d(&mut self) -> f32 {
+                self.pixel.get_1d()
+            }
+
+            #[inline]
+            fn get_2d(&mut self) -> Vec2 {
+                self.pixel.get_2d()
+            }
+
+            #[inline]
+            fn skip_1d(&mut self) {
+                self.pixel.skip_1d();
+            }
+
+            #[inline]
+            fn skip_2d_n(&mut self, n: usize) {
+                (0..n).for_each(|_| self.pixel.skip_2d());
+            }
+
+            fn camera_samples_read_ahead(&self) -> bool {
+                self.pixel.n_dimensions >= 2
+            }
+        }
+    };
+}
+
+pixel_sampling!(StratifiedSampler);
+pixel_sampling!(ZeroTwoSampler);
+pixel_sampling!(MaxMinDistSampler);
+
+/// [`Sampling`] for a sampler of one sequence over the whole image (its [`GlobalState`] in
+/// `global`), with its own `index_for_sample` and `sample_dimension`; `$get_2d` is its
+/// [`Sampling::get_2d`].
+macro_rules! global_sampling {
+    ($kind:ty, $get_2d:expr) => {
+        impl Sampling for $kind {
+            fn samples_per_pixel(&self) -> u64 {
+                self.global.spp
+            }
+
+            fn start_pixel(&mut self, p: IVec2) {
+                self.global.start_pixel(p);
+                self.global.interval_sample_index = self.index_for_sample(0);
+            }
+
+            fn start_next_sample(&mut self) -> bool {
+                let next = self.global.sample_index + 1;
+                self.set_sample_number(next)
+            }
+
+            fn set_sample_number(&mut self, n: u64) -> bool {
+                self.global.interval_sample_index = self.index_for_sample(n);
+                self.global.advance_to(n)
+            }
+
+            #[inline]
+            fn get_1d(&mut self) -> f32 {
+                let (index, dim) = self.global.next_1d();
+                self.sample_dimension(index, dim)
+            }
+
+            #[inline]
+            fn get_2d(&mut self) -> Vec2 {
+                let (index, dim) = self.global.next_2d();
+                let get_2d: fn(&Self, u64, usize) -> Vec2 = $get_2d;
+                get_2d(self, index, dim)
+            }
+
+            #[inline]
+            fn skip_1d(&mut self) {
+                self.global.next_1d();
+            }
+
+            #[inline]
+            fn skip_2d_n(&mut self, n: usize) {
+                (0..n).for_each(|_| {
+                    self.global.next_2d();
+                });
+            }
+
+            fn camera_samples_read_ahead(&self) -> bool {
+                true
+            }
+        }
+    };
+}
+
+global_sampling!(HaltonSampler, |s, index, dim| if dim == 0 {
+    s.position_in_pixel(index)
+} else {
+    Vec2::new(
+        s.sample_dimension(index, dim),
+        s.sample_dimension(index, dim + 1),
+    )
+});
+global_sampling!(SobolSampler, |s, index, dim| Vec2::new(
+    s.sample_dimension(index, dim),
+    s.sample_dimension(index, dim + 1),
+));
 
 /// `Sampler "random"`.
 #[derive(Clone, Debug)]
@@ -765,7 +837,8 @@ pub struct StratifiedSampler {
 }
 
 impl StratifiedSampler {
-    fn start_pixel(&mut self, _p: IVec2) {
+    /// Fills the pixel's tables (pbrt-v3 `StartPixel`).
+    fn fill_tables(&mut self) {
         let n = self.pixel.spp as usize;
         let (nx, ny) = (self.x_samples as usize, self.y_samples as usize);
         let ps = &mut self.pixel;
@@ -800,7 +873,6 @@ impl StratifiedSampler {
             );
             shuffle(&mut ps.samples_2d[r], n, 1, &mut ps.rng);
         }
-        ps.start();
     }
 }
 
@@ -811,7 +883,8 @@ pub struct ZeroTwoSampler {
 }
 
 impl ZeroTwoSampler {
-    fn start_pixel(&mut self, _p: IVec2) {
+    /// Fills the pixel's tables (pbrt-v3 `StartPixel`).
+    fn fill_tables(&mut self) {
         let n = self.pixel.spp as usize;
         let ps = &mut self.pixel;
         // Generate 1D and 2D pixel sample components using the (0,2)-sequence
@@ -831,7 +904,6 @@ impl ZeroTwoSampler {
             let r = ps.dim_range(d);
             sobol_2d(1, n, &mut ps.samples_2d[r], &mut ps.rng);
         }
-        ps.start();
     }
 }
 
@@ -843,7 +915,8 @@ pub struct MaxMinDistSampler {
 }
 
 impl MaxMinDistSampler {
-    fn start_pixel(&mut self, _p: IVec2) {
+    /// Fills the pixel's tables (pbrt-v3 `StartPixel`).
+    fn fill_tables(&mut self) {
         let n = self.pixel.spp as usize;
         let ps = &mut self.pixel;
         if ps.n_dimensions > 0 {
@@ -875,7 +948,6 @@ impl MaxMinDistSampler {
             let r = ps.dim_range(d);
             sobol_2d(1, n, &mut ps.samples_2d[r], &mut ps.rng);
         }
-        ps.start();
     }
 }
 
@@ -1242,7 +1314,7 @@ mod tests {
     }
 
     /// [`pixel_values`] with the camera samples read ahead, `batch` samples at a time, as
-    /// the render loop reads them when [`Sampler::camera_samples_read_ahead`] allows.
+    /// the render loop reads them when [`Sampling::camera_samples_read_ahead`] allows.
     fn pixel_values_read_ahead(s: &mut Sampler, p: IVec2, extra: usize, batch: u64) -> Vec<f32> {
         let mut out = Vec::new();
         s.start_pixel(p);

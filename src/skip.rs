@@ -31,7 +31,7 @@
 //!   every light on one side.
 //!
 //! "Consumed" means the sampler's state advances exactly as if the value had been computed
-//! ([`crate::samplers::Sampler::skip_2d`]), so every later sample of the pixel is unchanged.
+//! ([`crate::samplers::Sampling::skip_2d`]), so every later sample of the pixel is unchanged.
 
 use glam::{Vec3, Vec4};
 

@@ -35,6 +35,7 @@ use pbrt_rs::api::{self, Options};
 use pbrt_rs::imageio::{self, Image};
 use pbrt_rs::imgdiff;
 use pbrt_rs::integrator::{self, Progress, RenderStats};
+use pbrt_rs::samplers::Sampling;
 
 fn repo(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
