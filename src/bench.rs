@@ -224,10 +224,10 @@ pub struct EqualTime {
 
 /// For each of pbrt-v3's points, renders `scene` with as many samples per pixel as
 /// `model` predicts fit in pbrt-v3's wall time (a count the scene's sampler takes exactly if
-/// [`spp_candidates`] has one, else one it rounds down) and measures its error: the
+/// `spp_candidates` has one, else one it rounds down) and measures its error: the
 /// equal-time comparison. Each render is timed as the fastest of `how.runs`; one that still takes
 /// longer than pbrt-v3 did (the fit is from this machine's times, which move) is made again
-/// with fewer samples ([`fewer_samples`]), up to [`MAX_EQUAL_TIME_TRIES`] renders in all.
+/// with fewer samples (`fewer_samples`), up to `MAX_EQUAL_TIME_TRIES` renders in all.
 ///
 /// # Errors
 /// A message if the scene cannot be loaded.

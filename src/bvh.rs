@@ -1,7 +1,7 @@
 //! pbrt-v3's bounding volume hierarchy (`Accelerator "bvh" "integer maxnodeprims" [4]`,
 //! `accelerators/bvh.cpp`): a surface-area-heuristic build over 12 buckets, flattened into a
 //! depth-first array of 32-byte nodes, which is then turned into nodes of up to eight children
-//! ([`wide`]) for closest-hit traversal that visits the leaves pbrt-v3 visits, near child
+//! (`wide`) for closest-hit traversal that visits the leaves pbrt-v3 visits, near child
 //! first, in its order, and any-hit traversal that stops at the first hit.
 //!
 //! The build is deterministic: large subtrees are built in parallel with rayon, but every
@@ -224,7 +224,7 @@ const MIN_LEAF_LIMIT: usize = 8;
 /// leaf triangles are tested four or eight at a time.
 const LEAF_COST_PER_PRIM: f32 = 0.5;
 /// Meshes of at least this many triangles with per-vertex normals, tangents or uvs keep
-/// their grouped triangles as vertex indices ([`LeafKind::Indexed`], 16 bytes a triangle)
+/// their grouped triangles as vertex indices (`LeafKind::Indexed`, 16 bytes a triangle)
 /// instead of copies of the vertices (40): such a mesh keeps its own arrays for shading, and
 /// with copies besides, its memory would peak above 64 bytes a triangle. Each leaf test then
 /// fetches the vertices from the mesh.

@@ -100,7 +100,7 @@ pub fn tiles(bounds: Bounds2i) -> Vec<Bounds2i> {
     out
 }
 
-/// At most how many sampler dimensions one camera sample of [`Whitted`] reads: the
+/// At most how many sampler dimensions one camera sample of `Whitted` reads: the
 /// camera's five, then at each hit two per light and, above the last depth, two each for
 /// the specular reflection and transmission, each of which may follow a ray one level
 /// deeper when some material is specular.

@@ -1,7 +1,7 @@
 //! pbrt-rs: renders pbrt-v3 scene files with pbrt-v3's Whitted integrator.
 //!
 //! Data flows one way: the `pbrt-parser` crate reads the scene text and calls the
-//! [`api::SceneBuilder`] for each directive; the builder turns directives into a [`Scene`]
+//! [`api::SceneBuilder`] for each directive; the builder turns directives into a [`scene::Scene`]
 //! (shapes in a BVH, lights, camera, sampler, film); [`integrator`] renders it.
 
 pub mod api;

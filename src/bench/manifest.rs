@@ -109,7 +109,7 @@ pub fn read(manifest: &Path, root: &Path) -> Result<Vec<Row>, String> {
     Ok(rows)
 }
 
-/// The reference image for `row`: the most-sampled image, at [`MIN_REFERENCE_SPP`] or more,
+/// The reference image for `row`: the most-sampled image, at `MIN_REFERENCE_SPP` or more,
 /// of the row's scene family in `rows`; failing one, of the family named by the name cut at
 /// its last `-`, and so on (`a_point_shadow-halton-gaussian_16` -> `a_point_shadow_1024`).
 #[must_use]

@@ -12,7 +12,7 @@
 //! ```
 //!
 //! Triangles follow pbrt-v3's `shapes/triangle.cpp` (the watertight test of the book's
-//! section 3.6.2), spheres `shapes/sphere.cpp` (the quadratic solved with [`efloat`] interval
+//! section 3.6.2), spheres `shapes/sphere.cpp` (the quadratic solved with `efloat` interval
 //! arithmetic, section 3.9), disks `shapes/disk.cpp`, and the solid-angle conversions the
 //! generic `Shape::Sample(ref, u)` / `Shape::Pdf(ref, wi)` of `core/shape.cpp`.
 //!
