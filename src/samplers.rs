@@ -575,10 +575,9 @@ pixel_sampling!(ZeroTwoSampler);
 pixel_sampling!(MaxMinDistSampler);
 
 /// [`Sampling`] for a sampler of one sequence over the whole image (its [`GlobalState`] in
-/// `global`), with its own `index_for_sample` and `sample_dimension`; `$get_2d` is its
-/// [`Sampling::get_2d`].
+/// `global`), with its own `index_for_sample`, `sample_dimension` and `sample_pair`.
 macro_rules! global_sampling {
-    ($kind:ty, $get_2d:expr) => {
+    ($kind:ty) => {
         impl Sampling for $kind {
             fn samples_per_pixel(&self) -> u64 {
                 self.global.spp
@@ -608,8 +607,7 @@ macro_rules! global_sampling {
             #[inline]
             fn get_2d(&mut self) -> Vec2 {
                 let (index, dim) = self.global.next_2d();
-                let get_2d: fn(&Self, u64, usize) -> Vec2 = $get_2d;
-                get_2d(self, index, dim)
+                self.sample_pair(index, dim)
             }
 
             #[inline]
@@ -631,18 +629,8 @@ macro_rules! global_sampling {
     };
 }
 
-global_sampling!(HaltonSampler, |s, index, dim| if dim == 0 {
-    s.position_in_pixel(index)
-} else {
-    Vec2::new(
-        s.sample_dimension(index, dim),
-        s.sample_dimension(index, dim + 1),
-    )
-});
-global_sampling!(SobolSampler, |s, index, dim| Vec2::new(
-    s.sample_dimension(index, dim),
-    s.sample_dimension(index, dim + 1),
-));
+global_sampling!(HaltonSampler);
+global_sampling!(SobolSampler);
 
 /// `Sampler "random"`.
 #[derive(Clone, Debug)]
@@ -1188,6 +1176,19 @@ impl HaltonSampler {
         }
     }
 
+    /// Dimensions `dim` and `dim + 1` of global sample `index`; dimensions 0 and 1 without
+    /// a dispatch on the dimension.
+    #[inline]
+    fn sample_pair(&self, index: u64, dim: usize) -> Vec2 {
+        if dim == 0 {
+            return self.position_in_pixel(index);
+        }
+        Vec2::new(
+            self.sample_dimension(index, dim),
+            self.sample_dimension(index, dim + 1),
+        )
+    }
+
     /// Dimension `dim` of global sample `index`.
     ///
     /// pbrt-v3 aborts past dimension 999 (no more permutations); here such dimensions wrap
@@ -1226,6 +1227,15 @@ impl SobolSampler {
     fn index_for_sample(&self, sample_num: u64) -> u64 {
         self.indexer
             .index(sample_num, self.global.pixel - self.bounds_min)
+    }
+
+    /// Dimensions `dim` and `dim + 1` of Sobol' sample `index`.
+    #[inline]
+    fn sample_pair(&self, index: u64, dim: usize) -> Vec2 {
+        Vec2::new(
+            self.sample_dimension(index, dim),
+            self.sample_dimension(index, dim + 1),
+        )
     }
 
     /// Dimension `dim` of Sobol' sample `index`; the first two are mapped into the pixel.
