@@ -25,6 +25,9 @@ pub struct Camera {
     pub focal_distance: f32,
     pub shutter_open: f32,
     pub shutter_close: f32,
+    /// `1 / w` when `raster_to_camera` gives every point of the film plane (z = 0) the same
+    /// `w`: the division [`Transform::point`] makes for each ray, made once.
+    raster_w_recip: Option<f32>,
 }
 
 /// The settings a `Camera` directive gives, before the film resolution is known.
@@ -124,9 +127,18 @@ impl Camera {
                 * Transform::translate(Vec3::new(-x0, -y1, 0.0));
         let raster_to_screen = screen_to_raster.inverse();
         let raster_to_camera = camera_to_screen.inverse() * raster_to_screen;
+        // A film point's w is ((0 x + 0 y) + c 0) + d = d exactly (the zero terms are signed
+        // zeros), when the w row has zeros for x and y, a finite c and a nonzero finite d
+        let m = &raster_to_camera.m;
+        let constant_w = m.x_axis.w == 0.0
+            && m.y_axis.w == 0.0
+            && m.z_axis.w.is_finite()
+            && m.w_axis.w != 0.0
+            && m.w_axis.w.is_finite();
         Camera {
             projection: params.projection,
             camera_to_world,
+            raster_w_recip: constant_w.then(|| m.w_axis.w.recip()),
             raster_to_camera,
             lens_radius: params.lens_radius,
             focal_distance: params.focal_distance,
@@ -138,8 +150,7 @@ impl Camera {
     /// The world-space ray for a camera sample and its weight (always 1 for these cameras).
     #[must_use]
     pub fn generate_ray(&self, sample: &CameraSample) -> (Ray, f32) {
-        let p_film = Vec3::new(sample.p_film.x, sample.p_film.y, 0.0);
-        let p_camera = self.raster_to_camera.point(p_film);
+        let p_camera = self.raster_to_camera_point(sample.p_film);
         let mut ray = match self.projection {
             Projection::Perspective => Ray::new(Vec3::ZERO, p_camera.normalize()),
             Projection::Orthographic => Ray::new(p_camera, Vec3::Z),
@@ -159,6 +170,16 @@ impl Camera {
         }
         ray.time = self.shutter_open + sample.time * (self.shutter_close - self.shutter_open);
         (self.camera_to_world.ray(&ray), 1.0)
+    }
+
+    /// `raster_to_camera.point` of the film point `p` (at z = 0), bit for bit.
+    #[inline(always)]
+    fn raster_to_camera_point(&self, p: Vec2) -> Vec3 {
+        let p = Vec3::new(p.x, p.y, 0.0);
+        match self.raster_w_recip {
+            Some(inv) => (self.raster_to_camera.m * p.extend(1.0)).truncate() * inv,
+            None => self.raster_to_camera.point(p),
+        }
     }
 
     /// [`Camera::generate_ray`]'s rays for `N` camera samples (their weights are all 1).
@@ -183,10 +204,13 @@ impl Camera {
         }
         let [mut x, mut y, mut z, w] = c;
         for k in 0..N {
-            if w[k] != 1.0 {
-                let inv = 1.0 / w[k];
-                (x[k], y[k], z[k]) = (x[k] * inv, y[k] * inv, z[k] * inv);
-            }
+            // (Times 1 where w is 1: the same bits as leaving them)
+            let inv = match self.raster_w_recip {
+                Some(inv) => inv,
+                None if w[k] != 1.0 => 1.0 / w[k],
+                None => continue,
+            };
+            (x[k], y[k], z[k]) = (x[k] * inv, y[k] * inv, z[k] * inv);
         }
         // The direction, normalized as `Vec3::normalize` does (times the reciprocal length)
         for k in 0..N {
@@ -320,6 +344,40 @@ mod tests {
             }
         }
         assert_eq!(cameras, 12);
+    }
+
+    /// The film points' camera-space positions with `w` divided out once are
+    /// `Transform::point`'s, for perspective cameras of several fields of view and screen
+    /// windows (which all have a constant `w`) and orthographic ones.
+    #[test]
+    fn film_points_with_constant_w_are_transform_points() {
+        let mut rng = crate::rng::Rng::new();
+        let mut constant = 0;
+        for projection in [Projection::Perspective, Projection::Orthographic] {
+            for (i, fov) in [1.0f32, 19.5, 45.0, 90.0, 170.0].into_iter().enumerate() {
+                let mut p = params(projection, fov);
+                if i % 2 == 1 {
+                    p.screen_window = Some([-0.5, 1.5, -1.0, 0.25]);
+                }
+                let cam = Camera::new(&p, Transform::IDENTITY, Vec2::new(640.0, 480.0));
+                constant += usize::from(cam.raster_w_recip.is_some());
+                for _ in 0..256 {
+                    let film = Vec2::new(
+                        2000.0 * rng.uniform_f32() - 700.0,
+                        480.0 * rng.uniform_f32(),
+                    );
+                    let expected = cam.raster_to_camera.point(film.extend(0.0));
+                    assert_eq!(
+                        cam.raster_to_camera_point(film)
+                            .to_array()
+                            .map(f32::to_bits),
+                        expected.to_array().map(f32::to_bits),
+                        "{projection:?} fov {fov} at {film}"
+                    );
+                }
+            }
+        }
+        assert_eq!(constant, 10);
     }
 
     #[test]
