@@ -7,7 +7,7 @@
 //! results are computed in `f32` with the same operation order as pbrt-v3, so the sample
 //! values are identical bit for bit.
 
-use crate::rng::{Rng, FILL_LANES, ONE_MINUS_EPSILON};
+use crate::rng::{Rng, ONE_MINUS_EPSILON};
 use glam::{IVec2, Vec2};
 use std::sync::OnceLock;
 
@@ -376,26 +376,10 @@ pub fn compute_radical_inverse_permutations(rng: &mut Rng, bases: usize) -> Vec<
 /// # Panics
 /// If `samples` holds fewer than `count * n_dimensions` values.
 pub fn shuffle<T>(samples: &mut [T], count: usize, n_dimensions: usize, rng: &mut Rng) {
-    let mut swap = |i: usize, other: usize| {
+    for i in 0..count {
+        let other = i + rng.uniform_u32_below((count - i) as u32) as usize;
         for j in 0..n_dimensions {
             samples.swap(n_dimensions * i + j, n_dimensions * other + j);
-        }
-    };
-    let mut draws = [0u32; SHUFFLE_CHUNK];
-    let mut i = 0;
-    while i < count {
-        let n = (count - i).min(SHUFFLE_CHUNK);
-        let Some(draws) = draw_accepted(&mut draws[..n], count - i, rng) else {
-            // A draw that may be rejected: these blocks draw one by one
-            for i in i..i + n {
-                swap(i, i + rng.uniform_u32_below((count - i) as u32) as usize);
-            }
-            i += n;
-            continue;
-        };
-        for &r in draws.iter() {
-            swap(i, i + remainder(r, count - i) as usize);
-            i += 1;
         }
     }
 }
@@ -403,66 +387,10 @@ pub fn shuffle<T>(samples: &mut [T], count: usize, n_dimensions: usize, rng: &mu
 /// Advances `rng` exactly as [`shuffle`] of `count` items does (any `n_dimensions`), without
 /// moving anything.
 pub fn skip_shuffle(count: usize, rng: &mut Rng) {
-    let mut draws = [0u32; SHUFFLE_CHUNK];
-    let mut i = 0;
-    while i < count {
-        let n = (count - i).min(SHUFFLE_CHUNK);
-        if draw_accepted(&mut draws[..n], count - i, rng).is_none() {
-            for i in i..i + n {
-                rng.skip_u32_below((count - i) as u32);
-            }
-        }
-        i += n;
+    for i in 0..count {
+        rng.skip_u32_below((count - i) as u32);
     }
 }
-
-/// How many of a shuffle's draws are made at once.
-const SHUFFLE_CHUNK: usize = 64;
-
-/// Fills `draws` with the next outputs of `rng` for the bounds `first_bound`,
-/// `first_bound - 1`, ... of [`Rng::uniform_u32_below`], when none of them can be rejected:
-/// an output is accepted when it is at least its bound. Otherwise `rng` is left as it was
-/// and `None` returned (a chance of about `bound / 2^32` per draw). Fewer than
-/// [`FILL_LANES`] draws return `None` too, as one by one they are faster.
-#[inline]
-fn draw_accepted<'a>(draws: &'a mut [u32], first_bound: usize, rng: &mut Rng) -> Option<&'a [u32]> {
-    if draws.len() < FILL_LANES || first_bound > u32::MAX as usize {
-        return None;
-    }
-    let start = rng.clone();
-    rng.fill_u32(draws);
-    let mut rejectable = false;
-    for (k, &r) in draws.iter().enumerate() {
-        rejectable |= (r as usize) < first_bound - k;
-    }
-    if rejectable {
-        *rng = start;
-        return None;
-    }
-    Some(draws)
-}
-
-/// `r % b` for `b` in `1..=u32::MAX`; for the small bounds of a pixel's shuffles by
-/// multiplications (Lemire's fastmod, exact for every 32-bit `r`) instead of a division.
-#[inline(always)]
-fn remainder(r: u32, b: usize) -> u32 {
-    match FASTMOD.get(b) {
-        Some(&m) if b > 0 => ((u128::from(m.wrapping_mul(u64::from(r))) * b as u128) >> 64) as u32,
-        _ => r % b as u32,
-    }
-}
-
-/// `floor((2^64 - 1) / b) + 1` (wrapping) for `b` below the table's length: the
-/// multiplier of [`remainder`]'s fastmod.
-const FASTMOD: [u64; 257] = {
-    let mut m = [0u64; 257];
-    let mut b = 1;
-    while b < m.len() {
-        m[b] = (u64::MAX / b as u64).wrapping_add(1);
-        b += 1;
-    }
-    m
-};
 
 /// Advances `rng` exactly as [`van_der_corput`] (`two_d` false) or [`sobol_2d`] (`two_d`
 /// true) with these counts does, without computing the samples.
@@ -875,75 +803,6 @@ mod tests {
                     expected.to_bits(),
                     "plain, base {b}, index {a}"
                 );
-            }
-        }
-    }
-
-    /// pbrt-v3's `Shuffle` one draw at a time; also counts the draws below their bound,
-    /// the ones the batched [`shuffle`] hands back to one-by-one drawing.
-    fn reference_shuffle(v: &mut [u32], rng: &mut Rng) -> usize {
-        let count = v.len();
-        let mut below = 0;
-        for i in 0..count {
-            let b = (count - i) as u32;
-            let mut probe = rng.clone();
-            below += usize::from(probe.uniform_u32() < b);
-            v.swap(i, i + rng.uniform_u32_below(b) as usize);
-        }
-        below
-    }
-
-    #[test]
-    fn batched_shuffle_is_the_one_by_one_shuffle() {
-        // 300000 items: about 10 draws fall below their bound (and some are rejected), so
-        // the one-by-one path is exercised too
-        let mut below = 0;
-        for (seq, n) in [
-            (1u64, 0usize),
-            (2, 1),
-            (3, 7),
-            (4, 8),
-            (5, 16),
-            (6, 65),
-            (7, 300_000),
-        ] {
-            let mut a = Rng::with_sequence(seq);
-            let (mut b, mut c) = (a.clone(), a.clone());
-            let mut got: Vec<u32> = (0..n as u32).collect();
-            let mut expected = got.clone();
-            shuffle(&mut got, n, 1, &mut a);
-            below += reference_shuffle(&mut expected, &mut b);
-            assert_eq!(got, expected, "{n} items");
-            assert_eq!(a, b, "{n} items");
-            skip_shuffle(n, &mut c);
-            assert_eq!(c, b, "{n} items skipped");
-        }
-        assert!(below > 0);
-        // Blocks of two values move together
-        let mut a = Rng::with_sequence(8);
-        let mut b = a.clone();
-        let mut pairs: Vec<u32> = (0..64).collect();
-        shuffle(&mut pairs, 32, 2, &mut a);
-        let mut order: Vec<u32> = (0..32).collect();
-        reference_shuffle(&mut order, &mut b);
-        let expected: Vec<u32> = order.iter().flat_map(|&k| [2 * k, 2 * k + 1]).collect();
-        assert_eq!(pairs, expected);
-    }
-
-    #[test]
-    fn fastmod_remainders_are_exact() {
-        let mut rng = Rng::with_sequence(12);
-        for b in 1..=300usize {
-            for r in [
-                0,
-                1,
-                b as u32 - 1,
-                b as u32,
-                u32::MAX - 1,
-                u32::MAX,
-                rng.uniform_u32(),
-            ] {
-                assert_eq!(remainder(r, b), r % b as u32, "{r} % {b}");
             }
         }
     }

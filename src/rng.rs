@@ -59,7 +59,9 @@ impl Rng {
     pub fn uniform_u32(&mut self) -> u32 {
         let old = self.state;
         self.state = old.wrapping_mul(PCG32_MULT).wrapping_add(self.inc);
-        output(old)
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
     }
 
     /// A uniform integer in `[0, b)` without modulo bias, drawing as pbrt-v3 does
@@ -89,40 +91,10 @@ impl Rng {
         }
     }
 
-    /// The next `out.len()` outputs of [`Rng::uniform_u32`], leaving the generator where
-    /// that many calls would. The outputs are drawn [`FILL_LANES`] at a time from as many
-    /// interleaved states, each stepped `FILL_LANES` places at once, so they do not wait on
-    /// one another (the compiler may put the lanes in SIMD registers).
-    pub fn fill_u32(&mut self, out: &mut [u32]) {
-        // The lanes start on the next FILL_LANES states: lane j is j steps on, which is one
-        // multiply-add, as is the step of all of them by FILL_LANES
-        let (state, inc) = (self.state, self.inc);
-        let mut lanes: [u64; FILL_LANES] = std::array::from_fn(|j| {
-            state
-                .wrapping_mul(JUMPS[j].0)
-                .wrapping_add(inc.wrapping_mul(JUMPS[j].1))
-        });
-        let (step_mult, step_sum) = JUMPS[FILL_LANES];
-        let plus = inc.wrapping_mul(step_sum);
-        let mut chunks = out.chunks_exact_mut(FILL_LANES);
-        for chunk in &mut chunks {
-            for (o, &old) in chunk.iter_mut().zip(&lanes) {
-                *o = output(old);
-            }
-            for lane in &mut lanes {
-                *lane = lane.wrapping_mul(step_mult).wrapping_add(plus);
-            }
-        }
-        let rest = chunks.into_remainder();
-        for (o, &old) in rest.iter_mut().zip(&lanes) {
-            *o = output(old);
-        }
-        self.state = lanes[rest.len()];
-    }
-
     /// A uniform `f32` in `[0, 1)`: `min(ONE_MINUS_EPSILON, u * 2^-32)`.
     pub fn uniform_f32(&mut self) -> f32 {
-        unit_f32(self.uniform_u32())
+        // The u32 is rounded to f32 first, as in C++'s `uint32_t * float`.
+        (self.uniform_u32() as f32 * f32::from_bits(0x2f80_0000)).min(ONE_MINUS_EPSILON)
     }
 
     /// Skips `delta` outputs forward (or backward, if negative) in O(log |delta|).
@@ -144,39 +116,6 @@ impl Rng {
         self.state = acc_mult.wrapping_mul(self.state).wrapping_add(acc_plus);
     }
 }
-
-/// [`Rng::uniform_f32`]'s value for the output `u`: `min(ONE_MINUS_EPSILON, u * 2^-32)`.
-#[inline(always)]
-#[must_use]
-pub fn unit_f32(u: u32) -> f32 {
-    // The u32 is rounded to f32 first, as in C++'s `uint32_t * float`.
-    (u as f32 * f32::from_bits(0x2f80_0000)).min(ONE_MINUS_EPSILON)
-}
-
-/// PCG32's output for the state before a step: XSH-RR, a xorshift of the high bits rotated
-/// by the top five.
-#[inline(always)]
-fn output(old: u64) -> u32 {
-    let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
-    let rot = (old >> 59) as u32;
-    xorshifted.rotate_right(rot)
-}
-
-/// How many outputs [`Rng::fill_u32`] draws side by side.
-pub const FILL_LANES: usize = 16;
-
-/// `(a^j, 1 + a + ... + a^(j - 1))` for `j` in `0..=FILL_LANES` and the multiplier `a`:
-/// `j` steps of the generator take the state `s` to `a^j s + inc (1 + ... + a^(j - 1))`.
-const JUMPS: [(u64, u64); FILL_LANES + 1] = {
-    let mut jumps = [(1u64, 0u64); FILL_LANES + 1];
-    let mut j = 1;
-    while j <= FILL_LANES {
-        let (power, sum) = jumps[j - 1];
-        jumps[j] = (power.wrapping_mul(PCG32_MULT), sum.wrapping_add(power));
-        j += 1;
-    }
-    jumps
-};
 
 /// Mixes pbrt-rs's `--seed` into a pbrt-v3 sequence index.
 ///
@@ -332,21 +271,6 @@ mod tests {
                 a.uniform_u32_below(b);
                 c.skip_u32_below(b);
                 assert_eq!(a, c, "b = {b}, sequence {seq}");
-            }
-        }
-    }
-
-    #[test]
-    fn fill_draws_what_single_draws_draw() {
-        for seq in [0u64, 1, 77, u64::MAX >> 1] {
-            for n in [0usize, 1, 7, 8, 9, 16, 31, 64, 100] {
-                let mut a = Rng::with_sequence(seq);
-                let mut b = a.clone();
-                let mut filled = vec![0u32; n];
-                a.fill_u32(&mut filled);
-                let single: Vec<u32> = (0..n).map(|_| b.uniform_u32()).collect();
-                assert_eq!(filled, single, "sequence {seq}, {n} outputs");
-                assert_eq!(a, b, "sequence {seq}, state after {n} outputs");
             }
         }
     }

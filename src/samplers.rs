@@ -27,7 +27,7 @@ use crate::lowdiscrepancy::{
     skip_shuffle, sobol_2d, sobol_sample, van_der_corput, SobolIntervalToIndex, C_MAX_MIN_DIST,
     NUM_SOBOL_DIMENSIONS, PRIME_TABLE_SIZE,
 };
-use crate::rng::{mix_seed, splitmix64, unit_f32, Rng, ONE_MINUS_EPSILON};
+use crate::rng::{mix_seed, splitmix64, Rng, ONE_MINUS_EPSILON};
 use glam::{IVec2, Vec2};
 use std::sync::{Arc, OnceLock};
 
@@ -769,17 +769,9 @@ impl PixelSamples {
 /// pbrt-v3 `StratifiedSample1D`: one value per stratum of `[0,1)`, jittered or centred.
 pub fn stratified_sample_1d(samples: &mut [f32], rng: &mut Rng, jitter: bool) {
     let inv_n = 1.0f32 / samples.len() as f32;
-    let mut draws = [0u32; JITTER_CHUNK];
-    for (c, chunk) in samples.chunks_mut(JITTER_CHUNK).enumerate() {
-        let draws = &mut draws[..chunk.len()];
-        if jitter {
-            rng.fill_u32(draws);
-        }
-        for (k, (s, &u)) in chunk.iter_mut().zip(draws.iter()).enumerate() {
-            let delta = if jitter { unit_f32(u) } else { 0.5 };
-            let i = c * JITTER_CHUNK + k;
-            *s = ((i as f32 + delta) * inv_n).min(ONE_MINUS_EPSILON);
-        }
+    for (i, s) in samples.iter_mut().enumerate() {
+        let delta = if jitter { rng.uniform_f32() } else { 0.5 };
+        *s = ((i as f32 + delta) * inv_n).min(ONE_MINUS_EPSILON);
     }
 }
 
@@ -793,34 +785,17 @@ pub fn stratified_sample_2d(
 ) {
     let dx = 1.0f32 / nx as f32;
     let dy = 1.0f32 / ny as f32;
-    let mut draws = [0u32; 2 * JITTER_CHUNK];
-    let (mut x, mut y) = (0, 0);
-    for chunk in samples[..nx * ny].chunks_mut(JITTER_CHUNK) {
-        // Each cell draws its x jitter, then its y
-        let draws = &mut draws[..2 * chunk.len()];
-        if jitter {
-            rng.fill_u32(draws);
-        }
-        for (s, u) in chunk.iter_mut().zip(draws.chunks_exact(2)) {
-            let (jx, jy) = if jitter {
-                (unit_f32(u[0]), unit_f32(u[1]))
-            } else {
-                (0.5, 0.5)
-            };
-            *s = Vec2::new(
+    for y in 0..ny {
+        for x in 0..nx {
+            let jx = if jitter { rng.uniform_f32() } else { 0.5 };
+            let jy = if jitter { rng.uniform_f32() } else { 0.5 };
+            samples[y * nx + x] = Vec2::new(
                 ((x as f32 + jx) * dx).min(ONE_MINUS_EPSILON),
                 ((y as f32 + jy) * dy).min(ONE_MINUS_EPSILON),
             );
-            x += 1;
-            if x == nx {
-                (x, y) = (0, y + 1);
-            }
         }
     }
 }
-
-/// How many strata [`stratified_sample_1d`] and [`stratified_sample_2d`] jitter at once.
-const JITTER_CHUNK: usize = 64;
 
 /// pbrt-v3 `LatinHypercube`: `n_samples` points of `n_dim` values (interleaved), one per
 /// stratum along every axis.
