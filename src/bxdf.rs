@@ -391,7 +391,8 @@ pub struct Bsdf {
     /// The shading tangent `ss` (the local `+x`) and bitangent `ts = ns x ss` (`+y`), made
     /// when a lobe that reads directions is added. A BSDF of Lambertian lobes only is
     /// evaluated without them ([`Bsdf::f`]), so it makes them only when sampled or asked.
-    frame: Option<(Vec3, Vec3)>,
+    /// (In SIMD registers' layout, so that copying them does not split a vector's load.)
+    frame: Option<(Vec3A, Vec3A)>,
     bxdfs: [Option<Bxdf>; Bsdf::MAX_BXDFS],
     /// Each lobe's [`Bxdf::bxdf_type`], kept so that choosing lobes by type reads no lobe;
     /// [`Bsdf::NO_LOBE`] where there is none, which no filter contains.
@@ -455,12 +456,20 @@ impl Bsdf {
     #[must_use]
     #[inline]
     pub fn frame(&self) -> (Vec3, Vec3) {
-        self.frame.unwrap_or_else(|| self.make_frame())
+        let (ss, ts) = self.frame_simd();
+        (ss.into(), ts.into())
     }
 
-    fn make_frame(&self) -> (Vec3, Vec3) {
-        let (ss, ts) = shading_tangents(self.ns.into(), self.dpdu.into());
-        (ss.into(), ts.into())
+    #[inline]
+    fn frame_simd(&self) -> (Vec3A, Vec3A) {
+        match self.frame {
+            Some(frame) => frame,
+            None => self.make_frame(),
+        }
+    }
+
+    fn make_frame(&self) -> (Vec3A, Vec3A) {
+        shading_tangents(self.ns.into(), self.dpdu.into())
     }
 
     /// The lobes added so far.
@@ -492,14 +501,14 @@ impl Bsdf {
     #[must_use]
     #[inline]
     pub fn world_to_local(&self, v: Vec3) -> Vec3 {
-        to_local(self.frame(), self.ns, v)
+        to_local(self.frame_simd(), self.ns, v)
     }
 
     /// Local-frame vector in world space.
     #[must_use]
     #[inline]
     pub fn local_to_world(&self, v: Vec3) -> Vec3 {
-        to_world(self.frame(), self.ns, v)
+        to_world(self.frame_simd(), self.ns, v)
     }
 
     /// Sum over the lobes matching `flags` whose kind (reflection or transmission) agrees with
@@ -529,7 +538,7 @@ impl Bsdf {
             }
             return self.f_local(Vec3::ZERO, Vec3::ZERO, reflect, flags);
         }
-        let frame = self.frame();
+        let frame = self.frame_simd();
         let wi = to_local(frame, self.ns, wi_world);
         let wo = to_local(frame, self.ns, wo_world);
         if wo.z == 0.0 {
@@ -560,7 +569,7 @@ impl Bsdf {
         );
 
         // Sample the chosen BxDF
-        let frame = self.frame();
+        let frame = self.frame_simd();
         let wo = to_local(frame, self.ns, wo_world);
         if wo.z == 0.0 {
             return None;
@@ -600,7 +609,7 @@ impl Bsdf {
         if self.count == 0 {
             return 0.0;
         }
-        let frame = self.frame();
+        let frame = self.frame_simd();
         let wo = to_local(frame, self.ns, wo_world);
         let wi = to_local(frame, self.ns, wi_world);
         if wo.z == 0.0 {
@@ -639,14 +648,15 @@ impl Bsdf {
 
 /// `v` in the local frame of tangents `(ss, ts)` and normal `ns`.
 #[inline]
-fn to_local((ss, ts): (Vec3, Vec3), ns: Vec3, v: Vec3) -> Vec3 {
-    Vec3::new(v.dot(ss), v.dot(ts), v.dot(ns))
+fn to_local((ss, ts): (Vec3A, Vec3A), ns: Vec3, v: Vec3) -> Vec3 {
+    let v = Vec3A::from(v);
+    Vec3::new(v.dot(ss), v.dot(ts), v.dot(ns.into()))
 }
 
 /// The local-frame `v` in world space, for tangents `(ss, ts)` and normal `ns`.
 #[inline]
-fn to_world((ss, ts): (Vec3, Vec3), ns: Vec3, v: Vec3) -> Vec3 {
-    ss * v.x + ts * v.y + ns * v.z
+fn to_world((ss, ts): (Vec3A, Vec3A), ns: Vec3, v: Vec3) -> Vec3 {
+    (ss * v.x + ts * v.y + Vec3A::from(ns) * v.z).into()
 }
 
 /// The tangent frame `(ss, ts)` around the unit normal `ns` from the shading `dpdu`.

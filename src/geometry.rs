@@ -80,10 +80,11 @@ pub fn next_float_down(v: f32) -> f32 {
 
 /// A semi-infinite line `o + t d` for `t` in `[0, t_max)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct Ray {
     pub o: Vec3,
-    pub d: Vec3,
     pub t_max: f32,
+    pub d: Vec3,
     pub time: f32,
 }
 
