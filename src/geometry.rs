@@ -289,20 +289,21 @@ pub fn spherical_direction(
 #[must_use]
 #[inline(always)]
 pub fn offset_ray_origin(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
-    let d = n.abs().dot(p_error);
+    // In SIMD lanes, the same operations as component by component: the origin leaves the
+    // register as one vector, so the ray's loads of it find it in a single store
+    let n = Vec3A::from(n);
+    let d = n.abs().dot(p_error.into());
     let mut offset = d * n;
-    if w.dot(n) < 0.0 {
+    if Vec3A::from(w).dot(n) < 0.0 {
         offset = -offset;
     }
-    let mut po = p + offset;
-    for i in 0..3 {
-        if offset[i] > 0.0 {
-            po[i] = next_float_up(po[i]);
-        } else if offset[i] < 0.0 {
-            po[i] = next_float_down(po[i]);
-        }
-    }
-    po
+    let po = Vec3A::from(p) + offset;
+    // (next_float_down(v) is -next_float_up(-v))
+    let up = Vec3A::from_vec4(next_float_up_lanes(po.extend(0.0)));
+    let down = -Vec3A::from_vec4(next_float_up_lanes((-po).extend(0.0)));
+    let zero = Vec3A::ZERO;
+    let po = Vec3A::select(offset.cmplt(zero), down, po);
+    Vec3A::select(offset.cmpgt(zero), up, po).into()
 }
 
 /// A 4x4 matrix with its inverse, as pbrt-v3's `Transform`.
@@ -643,6 +644,68 @@ mod tests {
         assert!(next_float_down(0.0) < 0.0);
         assert!(next_float_up(-1.0) > -1.0);
         assert_eq!(next_float_up(f32::INFINITY), f32::INFINITY);
+    }
+
+    /// pbrt-v3's `OffsetRayOrigin`, component by component as the book writes it.
+    fn offset_ray_origin_reference(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
+        let d = n.abs().dot(p_error);
+        let mut offset = d * n;
+        if w.dot(n) < 0.0 {
+            offset = -offset;
+        }
+        let mut po = p + offset;
+        for i in 0..3 {
+            if offset[i] > 0.0 {
+                po[i] = next_float_up(po[i]);
+            } else if offset[i] < 0.0 {
+                po[i] = next_float_down(po[i]);
+            }
+        }
+        po
+    }
+
+    /// The SIMD `offset_ray_origin` gives the book's origin bit for bit: over random points,
+    /// errors, normals and directions, with zero and signed-zero normal components, zero
+    /// errors, points on the axes and at the float edges.
+    #[test]
+    fn offset_ray_origin_is_the_books_bit_for_bit() {
+        let mut rng = crate::rng::Rng::with_sequence(7);
+        let mut u = |scale: f32| (rng.uniform_f32() - 0.5) * scale;
+        let mut checked = 0;
+        for case in 0..20000 {
+            let mut p = Vec3::new(u(20.0), u(20.0), u(20.0));
+            let mut p_error = Vec3::new(u(1e-4).abs(), u(1e-4).abs(), u(1e-4).abs());
+            let mut n = Vec3::new(u(2.0), u(2.0), u(2.0));
+            let w = Vec3::new(u(2.0), u(2.0), u(2.0));
+            let edge = |i: usize| FLOAT_EDGES[i % FLOAT_EDGES.len()];
+            match case % 5 {
+                1 => n[case % 3] = if case % 2 == 0 { 0.0 } else { -0.0 },
+                2 => p_error = Vec3::ZERO,
+                3 => p[case % 3] = edge(case / 5),
+                4 => {
+                    p = Vec3::new(edge(case / 5), edge(case / 7), edge(case / 11));
+                    p_error = p_error.max(Vec3::splat(1e-30));
+                    n = Vec3::new(edge(case / 13), 0.5, -0.25);
+                }
+                _ => {}
+            }
+            let simd = offset_ray_origin(p, p_error, n, w);
+            let book = offset_ray_origin_reference(p, p_error, n, w);
+            if book.is_nan() {
+                assert!(
+                    simd.is_nan(),
+                    "{p} {p_error} {n} {w}: {simd} against {book}"
+                );
+                continue;
+            }
+            assert_eq!(
+                simd.to_array().map(f32::to_bits),
+                book.to_array().map(f32::to_bits),
+                "{p} {p_error} {n} {w}: {simd} against {book}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 15000, "{checked}");
     }
 
     #[test]

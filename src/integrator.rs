@@ -342,7 +342,7 @@ impl Whitted<'_> {
         &self,
         pixel: IVec2,
         camera_sample: &CameraSample,
-        mut ray: Ray,
+        ray: Ray,
         weight: f32,
         sampler: &mut impl Sampling,
         film_tile: &mut FilmTile,
@@ -351,7 +351,7 @@ impl Whitted<'_> {
         stats.camera_rays += 1;
         let mut l = Spectrum::ZERO;
         if weight > 0.0 {
-            l = self.li(&mut ray, sampler, 0, stats);
+            l = self.li(ray, sampler, 0, stats);
         }
         // Replace unusable radiance by black, as pbrt-v3's render loop does
         let y_lum = luminance(l);
@@ -366,7 +366,7 @@ impl Whitted<'_> {
     /// Whitted's incident radiance along `ray`.
     fn li(
         &self,
-        ray: &mut Ray,
+        mut ray: Ray,
         sampler: &mut impl Sampling,
         depth: i32,
         stats: &mut RenderStats,
@@ -376,25 +376,25 @@ impl Whitted<'_> {
         let lean = skips.surface && !self.setup.needs.surface_uv;
         let mut l = Spectrum::ZERO;
         // Pass through surfaces without a material (bounded, unlike pbrt-v3, to avoid loops).
-        // The interaction stays in place: no `Option` of it is moved around.
-        let mut ray_here = *ray;
+        // The interaction stays in place: no `Option` of it is moved around. The ray is not
+        // copied: a copy's wide load of the ray just stored would wait for the stores.
         let mut passes = 0;
-        let mut hit = scene.intersect_with(&mut ray_here, lean);
+        let mut hit = scene.intersect_with(&mut ray, lean);
         while let Some(h) = &hit {
             if h.material != NO_MATERIAL {
                 break;
             }
-            ray_here = h.spawn_ray(ray_here.d);
+            ray = h.spawn_ray(ray.d);
             passes += 1;
             hit = if passes < 64 {
-                scene.intersect_with(&mut ray_here, lean)
+                scene.intersect_with(&mut ray, lean)
             } else {
                 None
             };
         }
         let Some(si) = &hit else {
             for &i in &scene.infinite_lights {
-                l += scene.lights[i].le(ray);
+                l += scene.lights[i].le(&ray);
             }
             return l;
         };
@@ -487,13 +487,13 @@ impl Whitted<'_> {
         };
         let cos = bs.wi.dot(ns).abs();
         if bs.pdf > 0.0 && !is_black(bs.f) && cos != 0.0 {
-            let mut ray = si.spawn_ray(bs.wi);
+            let ray = si.spawn_ray(bs.wi);
             if kind == BxdfType::REFLECTION {
                 stats.reflection_rays += 1;
             } else {
                 stats.transmission_rays += 1;
             }
-            return bs.f * self.li(&mut ray, sampler, depth + 1, stats) * cos / bs.pdf;
+            return bs.f * self.li(ray, sampler, depth + 1, stats) * cos / bs.pdf;
         }
         Spectrum::ZERO
     }
