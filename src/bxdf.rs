@@ -383,9 +383,9 @@ pub struct Bsdf {
     /// Relative index of refraction across the boundary (1 for opaque materials).
     pub eta: f32,
     /// Shading normal, the local `+z`.
-    pub ns: Vec3,
+    pub ns: Vec3A,
     /// Geometric normal, which decides reflection against transmission.
-    pub ng: Vec3,
+    pub ng: Vec3A,
     /// The shading `dpdu` the tangents are made from.
     dpdu: Vec3,
     /// The shading tangent `ss` (the local `+x`) and bitangent `ts = ns x ss` (`+y`), made
@@ -425,8 +425,8 @@ impl Bsdf {
         let ng = ng_raw.unwrap_or(ns);
         Bsdf {
             eta,
-            ns: ns.into(),
-            ng: ng.into(),
+            ns,
+            ng,
             dpdu: si.shading.dpdu,
             frame: None,
             bxdfs: [None; Bsdf::MAX_BXDFS],
@@ -469,7 +469,7 @@ impl Bsdf {
     }
 
     fn make_frame(&self) -> (Vec3A, Vec3A) {
-        shading_tangents(self.ns.into(), self.dpdu.into())
+        shading_tangents(self.ns, self.dpdu.into())
     }
 
     /// The lobes added so far.
@@ -525,15 +525,22 @@ impl Bsdf {
             .sum()
     }
 
+    /// Whether `wi` is reflection from `wo`: on the same side of the geometric normal.
+    #[inline]
+    fn reflects(&self, wo_world: Vec3, wi_world: Vec3) -> bool {
+        // (Whole vectors in SIMD registers, loaded as they were stored)
+        Vec3A::from(wi_world).dot(self.ng) * Vec3A::from(wo_world).dot(self.ng) > 0.0
+    }
+
     /// pbrt-v3 `BSDF::f`: reflection or transmission lobes chosen by the geometric normal.
     /// Zero when `wo` lies in the shading tangent plane.
     #[must_use]
     pub fn f(&self, wo_world: Vec3, wi_world: Vec3, flags: BxdfType) -> Spectrum {
-        let reflect = wi_world.dot(self.ng) * wo_world.dot(self.ng) > 0.0;
+        let reflect = self.reflects(wo_world, wi_world);
         if self.lambertian {
             // Lambertian lobes read neither direction: only whether wo is in the tangent plane
             // (`world_to_local(wo).z`, the same dot product) matters
-            if wo_world.dot(self.ns) == 0.0 {
+            if Vec3A::from(wo_world).dot(self.ns) == 0.0 {
                 return Vec3::ZERO;
             }
             return self.f_local(Vec3::ZERO, Vec3::ZERO, reflect, flags);
@@ -596,7 +603,7 @@ impl Bsdf {
 
         // BSDF value for the sampled direction
         if !specular && matching > 1 {
-            let reflect = wi_world.dot(self.ng) * wo_world.dot(self.ng) > 0.0;
+            let reflect = self.reflects(wo_world, wi_world);
             s.f = self.f_local(wo, wi, reflect, flags);
         }
         s.wi = wi_world;
@@ -648,15 +655,15 @@ impl Bsdf {
 
 /// `v` in the local frame of tangents `(ss, ts)` and normal `ns`.
 #[inline]
-fn to_local((ss, ts): (Vec3A, Vec3A), ns: Vec3, v: Vec3) -> Vec3 {
+fn to_local((ss, ts): (Vec3A, Vec3A), ns: Vec3A, v: Vec3) -> Vec3 {
     let v = Vec3A::from(v);
-    Vec3::new(v.dot(ss), v.dot(ts), v.dot(ns.into()))
+    Vec3::new(v.dot(ss), v.dot(ts), v.dot(ns))
 }
 
 /// The local-frame `v` in world space, for tangents `(ss, ts)` and normal `ns`.
 #[inline]
-fn to_world((ss, ts): (Vec3A, Vec3A), ns: Vec3, v: Vec3) -> Vec3 {
-    (ss * v.x + ts * v.y + Vec3A::from(ns) * v.z).into()
+fn to_world((ss, ts): (Vec3A, Vec3A), ns: Vec3A, v: Vec3) -> Vec3 {
+    (ss * v.x + ts * v.y + ns * v.z).into()
 }
 
 /// The tangent frame `(ss, ts)` around the unit normal `ns` from the shading `dpdu`.

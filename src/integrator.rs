@@ -413,7 +413,8 @@ impl Whitted<'_> {
         let scatters = bsdf.num_components(NON_SPECULAR) > 0;
         let reflect_only = bsdf.num_components(NON_SPECULAR_TRANSMISSION) == 0;
         for (light, reach) in scene.lights.iter().zip(&self.setup.needs.light_reach) {
-            if skips.lights && (!scatters || reach.unreachable(si.it.p, bsdf.ng, wo, reflect_only))
+            if skips.lights
+                && (!scatters || reach.unreachable(si.it.p, bsdf.ng.into(), wo, reflect_only))
             {
                 sampler.skip_2d();
                 continue;

@@ -52,12 +52,13 @@ pub fn is_delta_light(flags: LightFlags) -> bool {
 
 /// The two end points of a shadow ray.
 #[derive(Clone, Copy, Debug)]
-pub struct VisibilityTester {
-    pub p0: Interaction,
+pub struct VisibilityTester<'a> {
+    /// The reference point, borrowed: copying it would reload a point just stored.
+    pub p0: &'a Interaction,
     pub p1: Interaction,
 }
 
-impl VisibilityTester {
+impl VisibilityTester<'_> {
     /// Whether nothing in `bvh` blocks the segment (`p0.spawn_ray_to(p1)`).
     #[must_use]
     #[inline]
@@ -67,11 +68,11 @@ impl VisibilityTester {
 }
 
 #[derive(Clone, Copy, Debug)]
-pub struct LightLiSample {
+pub struct LightLiSample<'a> {
     pub li: Spectrum,
     pub wi: Vec3,
     pub pdf: f32,
-    pub vis: VisibilityTester,
+    pub vis: VisibilityTester<'a>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -280,7 +281,7 @@ impl Light {
     /// a one-sided area light), as in pbrt-v3; callers test `li`.
     #[must_use]
     #[inline]
-    pub fn sample_li(&self, reference: &Interaction, u: Vec2) -> Option<LightLiSample> {
+    pub fn sample_li<'a>(&self, reference: &'a Interaction, u: Vec2) -> Option<LightLiSample<'a>> {
         match self {
             Light::Point(pl) => {
                 let d2 = pl.p_light.distance_squared(reference.p);
@@ -292,7 +293,7 @@ impl Light {
                     wi: (pl.p_light - reference.p) * d2.sqrt().recip(),
                     pdf: 1.0,
                     vis: VisibilityTester {
-                        p0: *reference,
+                        p0: reference,
                         p1: Interaction::at_point(pl.p_light, reference.time),
                     },
                 })
@@ -308,7 +309,7 @@ impl Light {
                     wi,
                     pdf: 1.0,
                     vis: VisibilityTester {
-                        p0: *reference,
+                        p0: reference,
                         p1: Interaction::at_point(sl.p_light, reference.time),
                     },
                 })
@@ -321,7 +322,7 @@ impl Light {
                     wi: dl.w_light,
                     pdf: 1.0,
                     vis: VisibilityTester {
-                        p0: *reference,
+                        p0: reference,
                         p1: Interaction::at_point(p_outside, reference.time),
                     },
                 })
@@ -334,7 +335,7 @@ impl Light {
                     wi,
                     pdf,
                     vis: VisibilityTester {
-                        p0: *reference,
+                        p0: reference,
                         p1: p_shape,
                     },
                 })

@@ -62,7 +62,7 @@ fn point_light_inverse_square() {
     assert_vec_close(s.li, i / 16.0, 1e-6);
     assert_vec_close(s.wi, Vec3::Z, 1e-6);
     assert_eq!(s.pdf, 1.0);
-    assert_eq!(s.vis.p0.p, reference.p);
+    assert!(std::ptr::eq(s.vis.p0, &reference));
     assert_eq!(s.vis.p1.p, Vec3::new(1.0, 2.0, 3.0));
     assert_eq!(s.vis.p1.n, Vec3::ZERO);
     assert_eq!(s.vis.p1.time, reference.time);
@@ -420,18 +420,18 @@ fn visibility_tester_sees_blockers() {
         4,
     );
     let blocked = VisibilityTester {
-        p0: at(Vec3::ZERO),
+        p0: &at(Vec3::ZERO),
         p1: at(Vec3::new(0.0, 0.0, 4.0)),
     };
     assert!(!blocked.unoccluded(&bvh));
     let clear = VisibilityTester {
-        p0: at(Vec3::ZERO),
+        p0: &at(Vec3::ZERO),
         p1: at(Vec3::new(0.0, 4.0, 0.0)),
     };
     assert!(clear.unoccluded(&bvh));
     // The segment stops short of the blocker
     let short = VisibilityTester {
-        p0: at(Vec3::ZERO),
+        p0: &at(Vec3::ZERO),
         p1: at(Vec3::new(0.0, 0.0, 1.0)),
     };
     assert!(short.unoccluded(&bvh));
