@@ -647,7 +647,9 @@ impl Bvh {
         });
         let (prim, hit, in_group) = best?;
         let (shape, material) = self.prim_with_material(prim);
-        let mut si = match in_group {
+        // Made in the returned value itself, then completed there: an interaction completed
+        // and then copied out would be reloaded, wide, while its last stores are in flight
+        let mut out = Some(match in_group {
             // Shaded from the group's copy of the vertices (the mesh may have none left)
             Some((group, lane)) => {
                 let p = self.groups[group].vertices(lane);
@@ -655,10 +657,12 @@ impl Bvh {
                 shape.grouped_interaction(p, ray, &hit, lean, constants)
             }
             None => shape.interaction(ray, &hit, lean),
-        };
-        si.prim = prim;
-        si.material = material;
-        Some(si)
+        });
+        if let Some(si) = &mut out {
+            si.prim = prim;
+            si.material = material;
+        }
+        out
     }
 
     /// Whether anything is hit with `t` in `(0, ray.t_max)`; stops at the first hit.

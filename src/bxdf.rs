@@ -18,11 +18,9 @@ use glam::{Vec2, Vec3, Vec3A};
 
 use crate::geometry::coordinate_system;
 use crate::interaction::SurfaceInteraction;
+use crate::rng::below_one;
 use crate::sampling::cosine_sample_hemisphere;
 use crate::spectrum::{is_black, Spectrum};
-
-/// The largest `f32` below one (pbrt-v3's `OneMinusEpsilon`).
-const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON * 0.5;
 
 /// pbrt-v3's `BxDFType` bit set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -570,10 +568,7 @@ impl Bsdf {
         let (bxdf_type, bxdf) = self.matching(flags).nth(comp)?;
 
         // Remap the first sample dimension to [0, 1)
-        let u_remapped = Vec2::new(
-            (u.x * matching as f32 - comp as f32).min(ONE_MINUS_EPSILON),
-            u.y,
-        );
+        let u_remapped = Vec2::new(below_one(u.x * matching as f32 - comp as f32), u.y);
 
         // Sample the chosen BxDF
         let frame = self.frame_simd();
@@ -726,7 +721,8 @@ mod tests {
                 let general = if wo_local.z == 0.0 {
                     Vec3::ZERO
                 } else {
-                    let reflect = wi.dot(bsdf.ng) * wo.dot(bsdf.ng) > 0.0;
+                    let ng = Vec3::from(bsdf.ng);
+                    let reflect = wi.dot(ng) * wo.dot(ng) > 0.0;
                     bsdf.f_local(wo_local, wi_local, reflect, flags)
                 };
                 let f = bsdf.f(wo, wi, flags);

@@ -24,15 +24,13 @@ use glam::{Mat4, Vec2, Vec3};
 use crate::bvh::Bvh;
 use crate::geometry::{coordinate_system, Bounds3, Ray, Transform};
 use crate::interaction::Interaction;
+use crate::rng::below_one;
 use crate::sampling::{
     concentric_sample_disk, cosine_hemisphere_pdf, cosine_sample_hemisphere, uniform_cone_pdf,
     uniform_sample_cone, uniform_sample_sphere, uniform_sphere_pdf,
 };
 use crate::shapes::{Shape, ShapeSampleCache};
 use crate::spectrum::{self, Spectrum};
-
-/// The largest `f32` below one (pbrt-v3's `OneMinusEpsilon`).
-const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON * 0.5;
 
 /// pbrt-v3's `LightFlags` bit set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -434,11 +432,11 @@ impl Light {
                 let (w, pdf_dir) = if al.two_sided {
                     let mut u = u2;
                     if u.x < 0.5 {
-                        u.x = (u.x * 2.0).min(ONE_MINUS_EPSILON);
+                        u.x = below_one(u.x * 2.0);
                         let w = cosine_sample_hemisphere(u);
                         (w, 0.5 * cosine_hemisphere_pdf(w.z))
                     } else {
-                        u.x = ((u.x - 0.5) * 2.0).min(ONE_MINUS_EPSILON);
+                        u.x = below_one((u.x - 0.5) * 2.0);
                         let mut w = cosine_sample_hemisphere(u);
                         w.z = -w.z;
                         (w, 0.5 * cosine_hemisphere_pdf(w.z.abs()))

@@ -7,7 +7,7 @@
 //! results are computed in `f32` with the same operation order as pbrt-v3, so the sample
 //! values are identical bit for bit.
 
-use crate::rng::{Rng, ONE_MINUS_EPSILON};
+use crate::rng::{below_one, Rng};
 use glam::{IVec2, Vec2};
 use std::sync::OnceLock;
 
@@ -149,7 +149,7 @@ fn radical_inverse_in_base_dyn(base: u64, a: u64) -> f32 {
         inv_base_n *= inv_base;
         a = next;
     }
-    (reversed_digits as f32 * inv_base_n).min(ONE_MINUS_EPSILON)
+    below_one(reversed_digits as f32 * inv_base_n)
 }
 
 /// The radical inverse of `a` in base `prime(base_index)` with every digit (including the
@@ -190,7 +190,7 @@ fn scrambled_radical_inverse_in_base_dyn(base: u64, a: u64, perm: &[u16]) -> f32
     }
     // The tail of permuted zero digits sums to perm[0] / (base - 1).
     let tail = inv_base * f32::from(perm[0]) / (1.0 - inv_base);
-    (inv_base_n * (reversed_digits as f32 + tail)).min(ONE_MINUS_EPSILON)
+    below_one(inv_base_n * (reversed_digits as f32 + tail))
 }
 
 /// How many bases, from the first, [`DigitPairs`] tabulates.
@@ -336,13 +336,13 @@ fn scrambled<const BASE: u64>(t: &DigitPairs, i: usize, a: u64, perm: &[u16]) ->
         |p| u64::from(pairs[p as usize]),
         |d| u64::from(perm[d as usize]),
     );
-    (t.powers[i][digits] * (reversed as f32 + t.tails[i])).min(ONE_MINUS_EPSILON)
+    below_one(t.powers[i][digits] * (reversed as f32 + t.tails[i]))
 }
 
 #[inline(always)]
 fn plain<const BASE: u64>(t: &DigitPairs, i: usize, a: u64) -> f32 {
     let (reversed, digits) = reversed_digits::<BASE>(a, |p| p % BASE * BASE + p / BASE, |d| d);
-    (reversed as f32 * t.powers[i][digits]).min(ONE_MINUS_EPSILON)
+    below_one(reversed as f32 * t.powers[i][digits])
 }
 
 /// One random digit permutation per prime base for the first `bases` primes (at most 1000),
@@ -853,10 +853,7 @@ mod tests {
     fn known_radical_inverses() {
         assert_eq!(radical_inverse(1, 0), 0.0);
         assert_eq!(radical_inverse(1, 1), 1.0 / 3.0);
-        assert_eq!(
-            radical_inverse(1, 2),
-            (2.0f32 * (1.0 / 3.0)).min(ONE_MINUS_EPSILON)
-        );
+        assert_eq!(radical_inverse(1, 2), below_one(2.0f32 * (1.0 / 3.0)));
         // 5 in base 3 is 12, mirrored 0.21 = 7/9.
         assert!((radical_inverse(1, 5) - 7.0 / 9.0).abs() < 1e-6);
         assert!((radical_inverse(2, 1) - 0.2).abs() < 1e-7);

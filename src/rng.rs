@@ -8,6 +8,18 @@
 /// The largest `f32` below one (`0x1.fffffep-1`); pbrt-v3 clamps `[0,1)` samples to it.
 pub const ONE_MINUS_EPSILON: f32 = f32::from_bits(0x3f7f_ffff);
 
+/// `v.min(ONE_MINUS_EPSILON)`, bit for bit for every `v` (NaN gives `ONE_MINUS_EPSILON`), as
+/// the one `minss` instruction `f32::min` does not compile to (it also orders NaN operands).
+#[must_use]
+#[inline(always)]
+pub fn below_one(v: f32) -> f32 {
+    if v < ONE_MINUS_EPSILON {
+        v
+    } else {
+        ONE_MINUS_EPSILON
+    }
+}
+
 /// PCG32's initial state when no sequence is chosen.
 const PCG32_DEFAULT_STATE: u64 = 0x853c_49e6_748f_ea9b;
 /// PCG32's default stream increment.
@@ -94,7 +106,7 @@ impl Rng {
     /// A uniform `f32` in `[0, 1)`: `min(ONE_MINUS_EPSILON, u * 2^-32)`.
     pub fn uniform_f32(&mut self) -> f32 {
         // The u32 is rounded to f32 first, as in C++'s `uint32_t * float`.
-        (self.uniform_u32() as f32 * f32::from_bits(0x2f80_0000)).min(ONE_MINUS_EPSILON)
+        below_one(self.uniform_u32() as f32 * f32::from_bits(0x2f80_0000))
     }
 
     /// Skips `delta` outputs forward (or backward, if negative) in O(log |delta|).
@@ -171,6 +183,34 @@ mod tests {
             r.next();
             r
         }
+    }
+
+    /// `below_one` is `f32::min` with `ONE_MINUS_EPSILON`, bit for bit: on the float edges,
+    /// NaN, both zeros, the values next to one, and a sweep of bit patterns.
+    #[test]
+    fn below_one_is_min_bit_for_bit() {
+        let near_one = [0x3f7f_fffe, 0x3f7f_ffff, 0x3f80_0000, 0x3f80_0001].map(f32::from_bits);
+        let sweep = (0..=u32::MAX).step_by(4093).map(f32::from_bits);
+        let specials = [
+            f32::NAN,
+            -f32::NAN,
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        let mut n = 0;
+        for v in sweep.chain(near_one).chain(specials) {
+            let want = v.min(ONE_MINUS_EPSILON);
+            assert_eq!(
+                below_one(v).to_bits(),
+                want.to_bits(),
+                "{v:e} ({:#x})",
+                v.to_bits()
+            );
+            n += 1;
+        }
+        assert!(n > 1_000_000);
     }
 
     #[test]

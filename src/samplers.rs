@@ -27,7 +27,7 @@ use crate::lowdiscrepancy::{
     skip_shuffle, sobol_2d, sobol_sample, van_der_corput, SobolIntervalToIndex, C_MAX_MIN_DIST,
     NUM_SOBOL_DIMENSIONS, PRIME_TABLE_SIZE,
 };
-use crate::rng::{mix_seed, splitmix64, Rng, ONE_MINUS_EPSILON};
+use crate::rng::{below_one, mix_seed, splitmix64, Rng, ONE_MINUS_EPSILON};
 use glam::{IVec2, Vec2};
 use std::sync::{Arc, OnceLock};
 
@@ -771,7 +771,7 @@ pub fn stratified_sample_1d(samples: &mut [f32], rng: &mut Rng, jitter: bool) {
     let inv_n = 1.0f32 / samples.len() as f32;
     for (i, s) in samples.iter_mut().enumerate() {
         let delta = if jitter { rng.uniform_f32() } else { 0.5 };
-        *s = ((i as f32 + delta) * inv_n).min(ONE_MINUS_EPSILON);
+        *s = below_one((i as f32 + delta) * inv_n);
     }
 }
 
@@ -790,8 +790,8 @@ pub fn stratified_sample_2d(
             let jx = if jitter { rng.uniform_f32() } else { 0.5 };
             let jy = if jitter { rng.uniform_f32() } else { 0.5 };
             samples[y * nx + x] = Vec2::new(
-                ((x as f32 + jx) * dx).min(ONE_MINUS_EPSILON),
-                ((y as f32 + jy) * dy).min(ONE_MINUS_EPSILON),
+                below_one((x as f32 + jx) * dx),
+                below_one((y as f32 + jy) * dy),
             );
         }
     }
@@ -804,7 +804,7 @@ pub fn latin_hypercube(samples: &mut [f32], n_samples: usize, n_dim: usize, rng:
     for i in 0..n_samples {
         for j in 0..n_dim {
             let sj = (i as f32 + rng.uniform_f32()) * inv_n;
-            samples[n_dim * i + j] = sj.min(ONE_MINUS_EPSILON);
+            samples[n_dim * i + j] = below_one(sj);
         }
     }
     for i in 0..n_dim {

@@ -800,12 +800,12 @@ fn bsdf_frame_is_never_nan() {
         let si = surface(n, dpdu);
         let bsdf = Bsdf::new(&si, 1.0);
         let (ss, ts) = bsdf.frame();
-        for v in [ss, ts, bsdf.ns] {
+        for v in [ss, ts, bsdf.ns.into()] {
             assert!(v.is_finite(), "{n:?} {dpdu:?}: {bsdf:?}");
             assert!((v.length() - 1.0).abs() < 1e-4, "{n:?} {dpdu:?}: {bsdf:?}");
         }
-        assert!(ss.dot(bsdf.ns).abs() < 1e-4);
-        assert!(ts.dot(bsdf.ns).abs() < 1e-4);
+        assert!(ss.dot(bsdf.ns.into()).abs() < 1e-4);
+        assert!(ts.dot(bsdf.ns.into()).abs() < 1e-4);
         assert!(ss.dot(ts).abs() < 1e-4);
         // Round trip
         let w = Vec3::new(0.2, -0.5, 0.7);
@@ -818,7 +818,7 @@ fn bsdf_frame_is_never_nan() {
     let mut si = surface(Vec3::Z, Vec3::X);
     si.shading.n = Vec3::splat(f32::NAN);
     let bsdf = Bsdf::new(&si, 1.0);
-    assert_eq!(bsdf.ns, Vec3::Z);
+    assert_eq!(Vec3::from(bsdf.ns), Vec3::Z);
     let mut si = surface(Vec3::ZERO, Vec3::ZERO);
     si.shading.n = Vec3::ZERO;
     let bsdf = Bsdf::new(&si, 1.0);

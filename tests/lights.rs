@@ -116,13 +116,15 @@ fn spot_light_cone() {
     assert_eq!(light.flags(), LightFlags::DELTA_POSITION);
 
     // Straight below: full intensity over distance squared
-    let s = light.sample_li(&at(Vec3::ZERO), Vec2::ZERO).unwrap();
+    let below = at(Vec3::ZERO);
+    let s = light.sample_li(&below, Vec2::ZERO).unwrap();
     assert_vec_close(s.li, Vec3::splat(50.0 / 25.0), 1e-5);
     assert_vec_close(s.wi, Vec3::Y, 1e-6);
     assert_eq!(s.pdf, 1.0);
     // Inside the inner cone (20 degrees off axis): still full intensity
     let p = Vec3::new(5.0 * 20f32.to_radians().tan(), 0.0, 0.0);
-    let s = light.sample_li(&at(p), Vec2::ZERO).unwrap();
+    let inside = at(p);
+    let s = light.sample_li(&inside, Vec2::ZERO).unwrap();
     assert_vec_close(
         s.li,
         Vec3::splat(50.0 / (p - sl.p_light).length_squared()),
@@ -183,9 +185,8 @@ fn spot_light_follows_the_current_transform() {
     assert_eq!(sl.falloff(Vec3::X), 1.0);
     assert_eq!(sl.falloff(Vec3::Y), 0.0);
     assert_vec_close(sl.light_to_world.vector(Vec3::Z), Vec3::X, 1e-6);
-    let s = light
-        .sample_li(&at(Vec3::new(15.0, 1.0, 1.0)), Vec2::ZERO)
-        .unwrap();
+    let reference = at(Vec3::new(15.0, 1.0, 1.0));
+    let s = light.sample_li(&reference, Vec2::ZERO).unwrap();
     assert_vec_close(s.li, Vec3::splat(1.0 / 16.0), 1e-5);
 }
 
