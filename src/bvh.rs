@@ -647,9 +647,7 @@ impl Bvh {
         });
         let (prim, hit, in_group) = best?;
         let (shape, material) = self.prim_with_material(prim);
-        // Made in the returned value itself, then completed there: an interaction completed
-        // and then copied out would be reloaded, wide, while its last stores are in flight
-        let mut out = Some(match in_group {
+        let mut si = match in_group {
             // Shaded from the group's copy of the vertices (the mesh may have none left)
             Some((group, lane)) => {
                 let p = self.groups[group].vertices(lane);
@@ -657,12 +655,10 @@ impl Bvh {
                 shape.grouped_interaction(p, ray, &hit, lean, constants)
             }
             None => shape.interaction(ray, &hit, lean),
-        });
-        if let Some(si) = &mut out {
-            si.prim = prim;
-            si.material = material;
-        }
-        out
+        };
+        si.prim = prim;
+        si.material = material;
+        Some(si)
     }
 
     /// Whether anything is hit with `t` in `(0, ray.t_max)`; stops at the first hit.
