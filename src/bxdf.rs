@@ -526,7 +526,7 @@ impl Bsdf {
     /// Whether `wi` is reflection from `wo`: on the same side of the geometric normal.
     #[inline]
     fn reflects(&self, wo_world: Vec3, wi_world: Vec3) -> bool {
-        // (Whole vectors in SIMD registers, loaded as they were stored)
+        // (In SIMD lanes, against the normal kept as a Vec3A: the same products and sums)
         Vec3A::from(wi_world).dot(self.ng) * Vec3A::from(wo_world).dot(self.ng) > 0.0
     }
 

@@ -853,7 +853,10 @@ mod tests {
     fn known_radical_inverses() {
         assert_eq!(radical_inverse(1, 0), 0.0);
         assert_eq!(radical_inverse(1, 1), 1.0 / 3.0);
-        assert_eq!(radical_inverse(1, 2), below_one(2.0f32 * (1.0 / 3.0)));
+        assert_eq!(
+            radical_inverse(1, 2),
+            (2.0f32 * (1.0 / 3.0)).min(crate::rng::ONE_MINUS_EPSILON)
+        );
         // 5 in base 3 is 12, mirrored 0.21 = 7/9.
         assert!((radical_inverse(1, 5) - 7.0 / 9.0).abs() < 1e-6);
         assert!((radical_inverse(2, 1) - 0.2).abs() < 1e-7);
