@@ -199,8 +199,15 @@ impl Merger<'_> {
 
 /// The sampler dimensions (bit masks, 1D and 2D) this integrator never reads: Whitted draws
 /// a single 1D sample per camera sample (the time), so every 1D dimension after the first;
-/// with the `samples` switch also the time and lens dimensions the camera does not use.
-fn unread_dimensions(skips: Skips, needs: &SceneNeeds) -> (u64, u64) {
+/// with the `samples` switch also the time and lens dimensions the camera does not use, and
+/// the 2D sample of each point, spot or distant light; with the `specular` switch, when no
+/// material is specular, every 2D dimension after the lights' (pbrt-v3's reflection and
+/// transmission samples, which nothing follows).
+///
+/// A camera sample's 2D dimensions are the film position (0), the lens (1), then at the
+/// first hit one per light (`2 + i` for light `i`), the reflection's and the transmission's,
+/// and past those the deeper hits', so dimension `2 + i` is only ever light `i`'s.
+fn unread_dimensions(skips: Skips, needs: &SceneNeeds, lights: &[Light]) -> (u64, u64) {
     let mut unread_1d = !1u64;
     let mut unread_2d = 0;
     if skips.samples {
@@ -210,6 +217,15 @@ fn unread_dimensions(skips: Skips, needs: &SceneNeeds) -> (u64, u64) {
         if !needs.camera_lens {
             unread_2d |= 2;
         }
+        for (i, light) in lights.iter().enumerate().take(62) {
+            if light.is_delta() {
+                unread_2d |= 1 << (2 + i);
+            }
+        }
+    }
+    let past_lights = 2 + lights.len();
+    if skips.specular && !needs.specular && past_lights < 64 {
+        unread_2d |= !0u64 << past_lights;
     }
     (unread_1d, unread_2d)
 }
@@ -228,7 +244,8 @@ impl Whitted<'_> {
         let setup = self.setup;
         let mut sampler: Sampler = setup.sampler.clone_seeded(seed);
         if setup.skips.tables {
-            let (unread_1d, unread_2d) = unread_dimensions(setup.skips, &setup.needs);
+            let (unread_1d, unread_2d) =
+                unread_dimensions(setup.skips, &setup.needs, &setup.scene.lights);
             sampler.set_unread_dimensions(unread_1d, unread_2d);
         }
         match &mut sampler {
@@ -517,5 +534,54 @@ mod tests {
         assert_eq!(t[16].max, IVec2::new(258, 14));
         let area: i64 = t.iter().map(|b| b.area()).sum();
         assert_eq!(area, b.area());
+    }
+
+    fn needs_of(scene: &str) -> RenderSetup {
+        let options = crate::api::Options {
+            outfile: Some("unused.exr".into()),
+            ..Default::default()
+        };
+        crate::api::load_scene_str(scene, "unread.pbrt", options)
+            .unwrap_or_else(|d| panic!("{}", d[0]))
+            .0
+    }
+
+    const LIGHTS: &str = r#"LightSource "point" "rgb I" [1 1 1]
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [1 1 1]
+  Shape "sphere" "float radius" [0.1]
+AttributeEnd
+LightSource "spot" "rgb I" [1 1 1]
+"#;
+
+    #[test]
+    fn unread_dimensions_are_the_cameras_the_delta_lights_and_past_the_lights() {
+        // Matte only: the point (2) and spot (4) lights' samples and all after the lights
+        let matte = needs_of(&format!(
+            "WorldBegin\n{LIGHTS}Material \"matte\"\nShape \"sphere\"\nWorldEnd"
+        ));
+        let lights = &matte.scene.lights;
+        assert_eq!(lights.len(), 3);
+        let (u1, u2) = unread_dimensions(Skips::ALL, &matte.needs, lights);
+        assert_eq!(u1, !0);
+        assert_eq!(u2, 0b10110 | !0 << 5);
+        // The lens and the point and spot lights' samples need the `samples` switch
+        let no_samples = Skips::ALL.with("samples", false).unwrap();
+        assert_eq!(
+            unread_dimensions(no_samples, &matte.needs, lights),
+            (!1, !0 << 5)
+        );
+        let no_specular = Skips::ALL.with("specular", false).unwrap();
+        assert_eq!(
+            unread_dimensions(no_specular, &matte.needs, lights),
+            (!0, 0b10110)
+        );
+
+        // A mirror follows reflections: the dimensions after the lights are read
+        let mirror = needs_of(&format!(
+            "WorldBegin\n{LIGHTS}Material \"mirror\"\nShape \"sphere\"\nWorldEnd"
+        ));
+        let (_, u2) = unread_dimensions(Skips::ALL, &mirror.needs, &mirror.scene.lights);
+        assert_eq!(u2, 0b10110);
     }
 }

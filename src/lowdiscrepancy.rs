@@ -387,9 +387,7 @@ pub fn shuffle<T>(samples: &mut [T], count: usize, n_dimensions: usize, rng: &mu
 /// Advances `rng` exactly as [`shuffle`] of `count` items does (any `n_dimensions`), without
 /// moving anything.
 pub fn skip_shuffle(count: usize, rng: &mut Rng) {
-    for i in 0..count {
-        rng.skip_u32_below((count - i) as u32);
-    }
+    rng.skip_u32_below_descending(count);
 }
 
 /// Advances `rng` exactly as [`van_der_corput`] (`two_d` false) or [`sobol_2d`] (`two_d`

@@ -27,6 +27,33 @@ const PCG32_DEFAULT_STREAM: u64 = 0xda3e_39cb_94b9_5bdb;
 /// The LCG multiplier.
 const PCG32_MULT: u64 = 0x5851_f42d_4c95_7f2d;
 
+/// How many draws ahead [`JUMPS`] reaches.
+const JUMP_TABLE: usize = 256;
+
+/// For `n` in `0..=JUMP_TABLE`: `(mult^n, 1 + mult + ... + mult^(n-1))`, so that the state `n`
+/// draws ahead of `state` is `mult^n * state + inc * sum`, for any stream `inc`.
+static JUMPS: [(u64, u64); JUMP_TABLE + 1] = {
+    let mut table = [(1u64, 0u64); JUMP_TABLE + 1];
+    let mut n = 1;
+    while n <= JUMP_TABLE {
+        let (mult, sum) = table[n - 1];
+        table[n] = (
+            mult.wrapping_mul(PCG32_MULT),
+            sum.wrapping_mul(PCG32_MULT).wrapping_add(1),
+        );
+        n += 1;
+    }
+    table
+};
+
+/// PCG32's XSH-RR output for the state `old` (drawn before the step from it).
+#[inline(always)]
+fn output(old: u64) -> u32 {
+    let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+    let rot = (old >> 59) as u32;
+    xorshifted.rotate_right(rot)
+}
+
 /// pbrt-v3's `RNG`: a PCG32 generator with a selectable stream (sequence index).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Rng {
@@ -71,9 +98,15 @@ impl Rng {
     pub fn uniform_u32(&mut self) -> u32 {
         let old = self.state;
         self.state = old.wrapping_mul(PCG32_MULT).wrapping_add(self.inc);
-        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
-        let rot = (old >> 59) as u32;
-        xorshifted.rotate_right(rot)
+        output(old)
+    }
+
+    /// The state `n` draws ahead (`n` at most `JUMP_TABLE`), without a chain of steps.
+    #[inline(always)]
+    fn state_ahead(&self, n: usize) -> u64 {
+        let (mult, sum) = JUMPS[n];
+        mult.wrapping_mul(self.state)
+            .wrapping_add(self.inc.wrapping_mul(sum))
     }
 
     /// A uniform integer in `[0, b)` without modulo bias, drawing as pbrt-v3 does
@@ -103,6 +136,28 @@ impl Rng {
         }
     }
 
+    /// Draws exactly what `uniform_u32_below(count)`, `uniform_u32_below(count - 1)`, ...,
+    /// `uniform_u32_below(1)` draw, one after the other (a shuffle's draws), without computing
+    /// the results. A draw can be rejected only if its 32 bits are below its bound; when none
+    /// of the `count` draws ahead is, each is accepted at once and the generator jumps over
+    /// them, and otherwise it steps through them.
+    pub fn skip_u32_below_descending(&mut self, count: usize) {
+        if count <= JUMP_TABLE {
+            let mut maybe_rejected = false;
+            for i in 0..count {
+                let bound = (count - i) as u32;
+                maybe_rejected |= output(self.state_ahead(i)) < bound;
+            }
+            if !maybe_rejected {
+                self.state = self.state_ahead(count);
+                return;
+            }
+        }
+        for i in 0..count {
+            self.skip_u32_below((count - i) as u32);
+        }
+    }
+
     /// A uniform `f32` in `[0, 1)`: `min(ONE_MINUS_EPSILON, u * 2^-32)`.
     pub fn uniform_f32(&mut self) -> f32 {
         // The u32 is rounded to f32 first, as in C++'s `uint32_t * float`.
@@ -111,6 +166,10 @@ impl Rng {
 
     /// Skips `delta` outputs forward (or backward, if negative) in O(log |delta|).
     pub fn advance(&mut self, delta: i64) {
+        if (0..=JUMP_TABLE as i64).contains(&delta) {
+            self.state = self.state_ahead(delta as usize);
+            return;
+        }
         let mut cur_mult = PCG32_MULT;
         let mut cur_plus = self.inc;
         let mut acc_mult = 1u64;
@@ -315,9 +374,53 @@ mod tests {
         }
     }
 
+    /// The skip of a shuffle's draws steps as the draws do: on ordinary sequences, and where a
+    /// draw is rejected (a state of 0 gives the output 0, below `2^32 mod b` for `b = 3`), at
+    /// the first draw, in the middle, at the last one, and past the jump table.
+    #[test]
+    fn skip_below_descending_draws_what_a_shuffle_draws() {
+        let shuffle_draws = |rng: &mut Rng, count: usize| {
+            for i in 0..count {
+                rng.uniform_u32_below((count - i) as u32);
+            }
+        };
+        let mut starts: Vec<Rng> = (0..300).map(Rng::with_sequence).collect();
+        // Starts whose draw `zero_at` has the output 0: rejected in a shuffle of
+        // `zero_at + 3` items (bound 3), accepted in one of `zero_at + 1` (bound 1)
+        for zero_at in [0, 2, 17, 298] {
+            let mut rng = Rng {
+                state: 0,
+                inc: (7 << 1) | 1,
+            };
+            rng.advance(-(zero_at as i64));
+            let mut at_zero = rng.clone();
+            for _ in 0..zero_at {
+                at_zero.uniform_u32();
+            }
+            assert_eq!(at_zero.uniform_u32(), 0);
+            starts.push(rng);
+        }
+        for count in [0, 1, 2, 3, 5, 16, 18, 20, 255, 256, 257, 299, 301] {
+            for start in &starts {
+                let mut a = start.clone();
+                let mut b = start.clone();
+                shuffle_draws(&mut a, count);
+                b.skip_u32_below_descending(count);
+                assert_eq!(a, b, "count {count} from {start:?}");
+            }
+        }
+        // The rejections cost draws past the count: the states 0 and then `inc` = 15 both
+        // give the output 0
+        let mut rng = Rng { state: 0, inc: 15 };
+        let mut stepped = rng.clone();
+        rng.skip_u32_below_descending(3);
+        stepped.advance(5);
+        assert_eq!(rng, stepped);
+    }
+
     #[test]
     fn advance_equals_stepping() {
-        for k in [0i64, 1, 2, 3, 17, 1000] {
+        for k in [0i64, 1, 2, 3, 17, 255, 256, 257, 1000] {
             let mut a = Rng::with_sequence(5);
             let mut b = a.clone();
             a.advance(k);

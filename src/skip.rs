@@ -24,8 +24,11 @@
 //!   ignores it).
 //! - `tables`: the samplers that fill per-pixel tables of samples (stratified, 02sequence,
 //!   maxmindist) leave out the dimensions the render never reads: every 1D dimension after
-//!   the first (Whitted draws one 1D sample, the camera's time), and with `samples` the time
-//!   and lens dimensions too; their generator advances exactly as filling them would.
+//!   the first (Whitted draws one 1D sample, the camera's time); with `samples` the time and
+//!   lens dimensions too, and the 2D dimension of each point, spot or distant light; with
+//!   `specular`, when no material is specular, every 2D dimension after the lights'. Their
+//!   generator advances exactly as filling them would, jumping over the draws where no
+//!   shuffle's draw can be rejected.
 //! - `occluders`: shadow rays are traced against [`crate::occluders`]'s BVH, which leaves
 //!   out the triangles no shadow ray can cross: those whose plane has the whole scene and
 //!   every light on one side.

@@ -123,6 +123,15 @@ fn real_scenes_with_normals_uvs_and_sphere_lights_are_exact() {
         "cpbrt-dragonarealight",
         load("scenes/real/cpbrt-dragonarealight.pbrt", Some(1)),
     );
+    // Two point lights and a matte dragon: the stratified sampler fills only the film's table
+    assert_switches_exact(
+        "cpbrt-dragon",
+        load_cropped(
+            "scenes/real/cpbrt-dragon.pbrt",
+            Some(4),
+            Some([0.3, 0.7, 0.3, 0.7]),
+        ),
+    );
 }
 
 /// The original Cornell box's walls are planar only up to the rounding of their coordinates,
@@ -213,6 +222,13 @@ fn every_light_material_and_sampler_is_exact() {
         "maxmindist",
     ] {
         assert_switches_exact_with(sampler, load_str(&kitchen_sink(sampler)), true);
+        // Without the glass and mirror spheres no material is specular
+        let matte = kitchen_sink(sampler)
+            .replace(r#"Material "glass""#, r#"Material "matte""#)
+            .replace(r#"Material "mirror""#, r#"Material "matte""#);
+        let setup = load_str(&matte);
+        assert!(!setup.needs.specular);
+        assert_switches_exact_with(&format!("{sampler}, matte"), setup, true);
     }
 }
 
