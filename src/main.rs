@@ -176,6 +176,11 @@ struct BenchManifestCli {
     /// The summary's median leaves out rows where pbrt-v3 took less than this (seconds).
     #[arg(long, default_value_t = 0.2)]
     min_wall: f64,
+    /// Another pbrt-rs binary to run on every row beside this one, alternating which goes
+    /// first, so that a change is measured against the build before it on the same state of
+    /// the machine.
+    #[arg(long, value_name = "PBRT_RS")]
+    against: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -381,6 +386,7 @@ fn bench_manifest_main(cli: BenchManifestCli) -> ExitCode {
             nthreads: cli.nthreads.max(1),
             seed: cli.seed,
             scratch: &scratch.0,
+            against: cli.against.as_deref(),
         };
         let measured = manifest::run(&rows, &all, &settings, &mut |round, row, wall_s| {
             eprintln!("round {} {} {wall_s:.3} s", round + 1, row.name());

@@ -221,9 +221,10 @@ fn runs_must_be_at_least_one() {
 
 /// A manifest of three rows of one scene: 4 spp as in the scene, the 256-spp reference, and a
 /// row pbrt-v3 rendered with another sampler (`fam-halton_8`, its reference found by cutting
-/// its name at the last `-`). The "pbrt-v3" images are pbrt-rs's own renders of each row.
-fn manifest_fixture() -> (PathBuf, PathBuf) {
-    let root = scratch().join("manifest");
+/// its name at the last `-`). The "pbrt-v3" images are pbrt-rs's own renders of each row. In
+/// a directory `name` of its own, as tests run at the same time.
+fn manifest_fixture(name: &str) -> (PathBuf, PathBuf) {
+    let root = scratch().join(name);
     std::fs::create_dir_all(root.join("scenes")).unwrap();
     std::fs::create_dir_all(root.join("refs")).unwrap();
     let scene = root.join("scenes/fam_4.pbrt");
@@ -255,7 +256,7 @@ fn manifest_fixture() -> (PathBuf, PathBuf) {
 
 #[test]
 fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
-    let (root, manifest) = manifest_fixture();
+    let (root, manifest) = manifest_fixture("manifest");
     let o = run(&[
         "bench-manifest".as_ref(),
         manifest.as_os_str(),
@@ -294,6 +295,71 @@ fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
         stdout.contains("3 rows where pbrt-v3 took at least 0.2 s"),
         "{stdout}"
     );
+}
+
+/// With `--against`, every row is rendered by both builds (here the same binary twice): the
+/// table shows the other build's times, the ratio and that the images are the same, and the
+/// summary gives both builds' medians.
+#[test]
+fn bench_manifest_against_another_build_runs_both() {
+    let (root, manifest) = manifest_fixture("manifest-against");
+    let this = Path::new(env!("CARGO_BIN_EXE_pbrt-rs"));
+    let o = run(&[
+        "bench-manifest".as_ref(),
+        manifest.as_os_str(),
+        "--root".as_ref(),
+        root.as_os_str(),
+        "--only".as_ref(),
+        "fam_4".as_ref(),
+        "--only".as_ref(),
+        "halton".as_ref(),
+        "--against".as_ref(),
+        this.as_os_str(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows: Vec<Vec<&str>> = stdout
+        .lines()
+        .filter(|l| l.starts_with("| fam"))
+        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{stdout}");
+    for r in &rows {
+        assert_eq!(r.len(), 12, "{stdout}");
+        assert_eq!(r[11], "yes", "{stdout}");
+        let ratio: f64 = r[10].parse().unwrap();
+        assert!(ratio > 0.0 && ratio.is_finite(), "{stdout}");
+    }
+    assert!(
+        stdout.contains("the other build on those rows: median wall ratio"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("this build's wall time over the other's, all 2 rows: median")
+            && stdout.contains("; 0 images differ"),
+        "{stdout}"
+    );
+
+    // A binary that is not there is an error naming it, before any table
+    let missing = root.join("no-such-pbrt-rs");
+    let o = run(&[
+        "bench-manifest".as_ref(),
+        manifest.as_os_str(),
+        "--root".as_ref(),
+        root.as_os_str(),
+        "--only".as_ref(),
+        "fam_4".as_ref(),
+        "--against".as_ref(),
+        missing.as_os_str(),
+    ]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("no-such-pbrt-rs"), "{stderr}");
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("| fam"));
 }
 
 #[test]

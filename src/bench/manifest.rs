@@ -140,6 +140,18 @@ pub struct Measured {
     pub rel_mse: f64,
     pub v3_rel_mse: Option<f64>,
     pub reference: String,
+    /// The other build's runs of the row, with [`Settings::against`].
+    pub against: Option<Against>,
+}
+
+/// A row rendered by the other build given with [`Settings::against`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Against {
+    /// Its fastest run's wall and user time.
+    pub wall_s: f64,
+    pub user_s: f64,
+    /// Its image is pixel for pixel this build's.
+    pub same_image: bool,
 }
 
 /// What a run of `pbrt-rs` for a row takes: the row's sampler or sample count.
@@ -170,6 +182,9 @@ pub struct Settings<'a> {
     pub seed: u64,
     /// Where the images go.
     pub scratch: &'a Path,
+    /// Another `pbrt-rs` binary, run on each row right after this one (right before it in
+    /// every other round), so that both builds see the same state of the machine.
+    pub against: Option<&'a Path>,
 }
 
 /// Renders each of `rows` (references looked up in `all`, the whole manifest) as `settings`
@@ -207,33 +222,54 @@ pub fn run(
         };
         checked.push((reference, v3_rel_mse));
     }
-    // Named by row, so rows whose images share a name keep apart
-    let out_path = |i: usize, row: &Row| settings.scratch.join(format!("{i}-{}.exr", row.name()));
+    // Named by build and row, so rows whose images share a name keep apart
+    let out_path = |build: &str, i: usize, row: &Row| {
+        settings
+            .scratch
+            .join(format!("{build}-{i}-{}.exr", row.name()))
+    };
+    let time_run = |exe: &Path, out: &Path, row: &Row| -> Result<(f64, f64), String> {
+        let user0 = super::children_user_seconds();
+        let start = Instant::now();
+        let status = Command::new(exe)
+            .args(render_args(row, settings.nthreads, settings.seed, out))
+            .status()
+            .map_err(|e| format!("{}: {e}", exe.display()))?;
+        let wall_s = start.elapsed().as_secs_f64();
+        let user_s = super::children_user_seconds() - user0;
+        if !status.success() {
+            return Err(format!(
+                "rendering {} with {} failed ({status})",
+                row.scene.display(),
+                exe.display()
+            ));
+        }
+        Ok((wall_s, user_s))
+    };
+    let keep_fastest = |best: &mut (f64, f64), run: (f64, f64)| {
+        if run.0 < best.0 {
+            *best = run;
+        }
+    };
     let mut best = vec![(f64::INFINITY, f64::NAN); rows.len()];
+    let mut best_other = best.clone();
     for round in 0..settings.rounds.max(1) {
-        for (i, (row, best)) in rows.iter().zip(&mut best).enumerate() {
-            let user0 = super::children_user_seconds();
-            let start = Instant::now();
-            let status = Command::new(settings.exe)
-                .args(render_args(
-                    row,
-                    settings.nthreads,
-                    settings.seed,
-                    &out_path(i, row),
-                ))
-                .status()
-                .map_err(|e| format!("{}: {e}", settings.exe.display()))?;
-            let wall_s = start.elapsed().as_secs_f64();
-            let user_s = super::children_user_seconds() - user0;
-            if !status.success() {
-                return Err(format!(
-                    "rendering {} failed ({status})",
-                    row.scene.display()
-                ));
+        for (i, row) in rows.iter().enumerate() {
+            let other_first = round % 2 == 1;
+            if let (Some(other), true) = (settings.against, other_first) {
+                keep_fastest(
+                    &mut best_other[i],
+                    time_run(other, &out_path("other", i, row), row)?,
+                );
             }
-            progress(round, row, wall_s);
-            if wall_s < best.0 {
-                *best = (wall_s, user_s);
+            let this = time_run(settings.exe, &out_path("this", i, row), row)?;
+            progress(round, row, this.0);
+            keep_fastest(&mut best[i], this);
+            if let (Some(other), false) = (settings.against, other_first) {
+                keep_fastest(
+                    &mut best_other[i],
+                    time_run(other, &out_path("other", i, row), row)?,
+                );
             }
         }
     }
@@ -241,8 +277,20 @@ pub fn run(
     for (i, ((row, (wall_s, user_s)), (reference, v3_rel_mse))) in
         rows.iter().zip(best).zip(checked).enumerate()
     {
-        let image = read_image(&out_path(i, row))?;
+        let image = read_image(&out_path("this", i, row))?;
         let rel_mse = imgdiff::diff(&image, &references[&reference.image])?.rel_mse;
+        let against = match settings.against {
+            Some(_) => {
+                let other = read_image(&out_path("other", i, row))?;
+                let (wall_s, user_s) = best_other[i];
+                Some(Against {
+                    wall_s,
+                    user_s,
+                    same_image: super::same_pixels(&image, &other),
+                })
+            }
+            None => None,
+        };
         out.push(Measured {
             row: row.clone(),
             wall_s,
@@ -250,26 +298,48 @@ pub fn run(
             rel_mse,
             v3_rel_mse,
             reference: reference.name(),
+            against,
         });
     }
     Ok(out)
 }
 
+/// The median of `values` (which it sorts), `None` if there are none.
+fn median(values: &mut [f64]) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(values[n / 2]),
+        _ => Some(0.5 * (values[n / 2 - 1] + values[n / 2])),
+    }
+}
+
 /// The measured rows as a markdown table, with the median wall ratio and the rows at or
-/// below 0.5x over the rows where pbrt-v3 took at least `min_wall_s`.
+/// below 0.5x over the rows where pbrt-v3 took at least `min_wall_s`. Rows measured against
+/// another build also show its times, this build's wall time over its, and whether the
+/// images are the same, and the summary gives the other build's median too.
 #[must_use]
 pub fn table(measured: &[Measured], min_wall_s: f64) -> String {
     use std::fmt::Write as _;
+    let against = measured.iter().any(|m| m.against.is_some());
     let mut s = String::from(
-        "| image | spp | pbrt-rs wall / user s | pbrt-v3 wall / user s | wall ratio | user ratio | pbrt-rs relMSE | pbrt-v3 relMSE | reference |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "| image | spp | pbrt-rs wall / user s | pbrt-v3 wall / user s | wall ratio | user ratio | pbrt-rs relMSE | pbrt-v3 relMSE | reference |",
     );
+    if against {
+        s.push_str(" other build wall / user s | wall over other's | same image |");
+    }
+    s.push_str("\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    if against {
+        s.push_str(" --- | --- | --- |");
+    }
+    s.push('\n');
     for m in measured {
         let r = &m.row;
         let v3 = m
             .v3_rel_mse
             .map_or_else(|| "(the reference)".to_string(), |e| format!("{e:.4e}"));
-        let _ = writeln!(
+        let _ = write!(
             s,
             "| {} | {} | {:.2} / {:.2} | {} / {} | {:.2} | {:.2} | {:.4e} | {v3} | {} |",
             r.name(),
@@ -283,24 +353,55 @@ pub fn table(measured: &[Measured], min_wall_s: f64) -> String {
             m.rel_mse,
             m.reference,
         );
+        if let Some(a) = &m.against {
+            let same = if a.same_image { "yes" } else { "no" };
+            let _ = write!(
+                s,
+                " {:.2} / {:.2} | {:.3} | {same} |",
+                a.wall_s,
+                a.user_s,
+                m.wall_s / a.wall_s
+            );
+        }
+        s.push('\n');
     }
-    let mut ratios: Vec<f64> = measured
+    let timed: Vec<&Measured> = measured
         .iter()
         .filter(|m| m.row.wall_s >= min_wall_s)
-        .map(|m| m.wall_s / m.row.wall_s)
         .collect();
-    ratios.sort_by(f64::total_cmp);
-    if !ratios.is_empty() {
+    let mut ratios: Vec<f64> = timed.iter().map(|m| m.wall_s / m.row.wall_s).collect();
+    if let Some(median) = median(&mut ratios) {
         let n = ratios.len();
-        let median = if n % 2 == 1 {
-            ratios[n / 2]
-        } else {
-            0.5 * (ratios[n / 2 - 1] + ratios[n / 2])
-        };
         let at_half = ratios.iter().filter(|&&r| r <= 0.5).count();
         let _ = writeln!(
             s,
             "\n{n} rows where pbrt-v3 took at least {min_wall_s} s: median wall ratio {median:.3}, {at_half} at or below 0.5"
+        );
+    }
+    let mut other_ratios: Vec<f64> = timed
+        .iter()
+        .filter_map(|m| Some(m.against.as_ref()?.wall_s / m.row.wall_s))
+        .collect();
+    if let Some(median) = median(&mut other_ratios) {
+        let at_half = other_ratios.iter().filter(|&&r| r <= 0.5).count();
+        let _ = writeln!(
+            s,
+            "the other build on those rows: median wall ratio {median:.3}, {at_half} at or below 0.5"
+        );
+    }
+    let mut over_other: Vec<f64> = measured
+        .iter()
+        .filter_map(|m| Some(m.wall_s / m.against.as_ref()?.wall_s))
+        .collect();
+    if let Some(median) = median(&mut over_other) {
+        let differ = measured
+            .iter()
+            .filter(|m| m.against.as_ref().is_some_and(|a| !a.same_image))
+            .count();
+        let _ = writeln!(
+            s,
+            "this build's wall time over the other's, all {} rows: median {median:.3}; {differ} images differ",
+            over_other.len()
         );
     }
     s
@@ -451,6 +552,7 @@ mod tests {
             rel_mse: 1e-3,
             v3_rel_mse: Some(2e-3),
             reference: "r_1024".into(),
+            against: None,
         };
         let t = table(
             &[
@@ -470,5 +572,42 @@ mod tests {
             "{t}"
         );
         assert!(t.contains("2 rows where pbrt-v3 took at least 0.2 s: median wall ratio 0.500, 1 at or below 0.5"), "{t}");
+        assert!(!t.contains("other"), "{t}");
+    }
+
+    #[test]
+    fn against_another_build_the_table_shows_both_and_their_ratio() {
+        let m = |image: &str, v3_wall: f64, wall: f64, other: f64, same_image| Measured {
+            row: Row {
+                wall_s: v3_wall,
+                ..row(image, 4)
+            },
+            wall_s: wall,
+            user_s: wall * 2.0,
+            rel_mse: 1e-3,
+            v3_rel_mse: Some(2e-3),
+            reference: "r_1024".into(),
+            against: Some(Against {
+                wall_s: other,
+                user_s: other * 2.0,
+                same_image,
+            }),
+        };
+        let t = table(
+            &[
+                m("s/a_4.exr", 1.0, 0.4, 0.5, true),
+                m("s/b_4.exr", 1.0, 0.6, 0.6, true),
+                m("s/c_4.exr", 0.1, 0.09, 0.1, false),
+            ],
+            0.2,
+        );
+        assert!(t.contains("| a_4 | 4 | 0.40 / 0.80 | 1 / 2 | 0.40 | 0.40 | 1.0000e-3 | 2.0000e-3 | r_1024 | 0.50 / 1.00 | 0.800 | yes |"), "{t}");
+        assert!(t.contains("| c_4 |") && t.contains("| 0.900 | no |"), "{t}");
+        assert!(t.contains("2 rows where pbrt-v3 took at least 0.2 s: median wall ratio 0.500, 1 at or below 0.5"), "{t}");
+        assert!(
+            t.contains("the other build on those rows: median wall ratio 0.550, 1 at or below 0.5"),
+            "{t}"
+        );
+        assert!(t.contains("this build's wall time over the other's, all 3 rows: median 0.900; 1 images differ"), "{t}");
     }
 }
