@@ -254,17 +254,31 @@ fn manifest_fixture(name: &str) -> (PathBuf, PathBuf) {
     (root, manifest)
 }
 
-#[test]
-fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
-    let (root, manifest) = manifest_fixture("manifest");
-    let o = run(&[
+/// `pbrt-rs bench-manifest MANIFEST --root ROOT` followed by `more`.
+fn bench_manifest(root: &Path, manifest: &Path, more: &[&OsStr]) -> Output {
+    let mut args: Vec<&OsStr> = vec![
         "bench-manifest".as_ref(),
         manifest.as_os_str(),
         "--root".as_ref(),
         root.as_os_str(),
-        "--rounds".as_ref(),
-        "2".as_ref(),
-    ]);
+    ];
+    args.extend(more);
+    run(&args)
+}
+
+/// The cells of the table rows of the fixture's family.
+fn family_rows(stdout: &str) -> Vec<Vec<&str>> {
+    stdout
+        .lines()
+        .filter(|l| l.starts_with("| fam"))
+        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+        .collect()
+}
+
+#[test]
+fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
+    let (root, manifest) = manifest_fixture("manifest");
+    let o = bench_manifest(&root, &manifest, &["--rounds".as_ref(), "2".as_ref()]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         o.status.success(),
@@ -272,11 +286,7 @@ fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
         String::from_utf8_lossy(&o.stderr)
     );
     // image, spp, times, ratios, pbrt-rs relMSE, pbrt-v3 relMSE, reference
-    let rows: Vec<Vec<&str>> = stdout
-        .lines()
-        .filter(|l| l.starts_with("| fam"))
-        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
-        .collect();
+    let rows = family_rows(&stdout);
     assert_eq!(rows.len(), 3, "{stdout}");
     for r in &rows {
         assert_eq!(r[8], "fam_256", "{stdout}");
@@ -304,29 +314,25 @@ fn bench_manifest_renders_each_row_as_pbrt_v3_did() {
 fn bench_manifest_against_another_build_runs_both() {
     let (root, manifest) = manifest_fixture("manifest-against");
     let this = Path::new(env!("CARGO_BIN_EXE_pbrt-rs"));
-    let o = run(&[
-        "bench-manifest".as_ref(),
-        manifest.as_os_str(),
-        "--root".as_ref(),
-        root.as_os_str(),
-        "--only".as_ref(),
-        "fam_4".as_ref(),
-        "--only".as_ref(),
-        "halton".as_ref(),
-        "--against".as_ref(),
-        this.as_os_str(),
-    ]);
+    let o = bench_manifest(
+        &root,
+        &manifest,
+        &[
+            "--only".as_ref(),
+            "fam_4".as_ref(),
+            "--only".as_ref(),
+            "halton".as_ref(),
+            "--against".as_ref(),
+            this.as_os_str(),
+        ],
+    );
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         o.status.success(),
         "{stdout}\n{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let rows: Vec<Vec<&str>> = stdout
-        .lines()
-        .filter(|l| l.starts_with("| fam"))
-        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
-        .collect();
+    let rows = family_rows(&stdout);
     assert_eq!(rows.len(), 2, "{stdout}");
     for r in &rows {
         assert_eq!(r.len(), 12, "{stdout}");
@@ -346,16 +352,16 @@ fn bench_manifest_against_another_build_runs_both() {
 
     // A binary that is not there is an error naming it, before any table
     let missing = root.join("no-such-pbrt-rs");
-    let o = run(&[
-        "bench-manifest".as_ref(),
-        manifest.as_os_str(),
-        "--root".as_ref(),
-        root.as_os_str(),
-        "--only".as_ref(),
-        "fam_4".as_ref(),
-        "--against".as_ref(),
-        missing.as_os_str(),
-    ]);
+    let o = bench_manifest(
+        &root,
+        &manifest,
+        &[
+            "--only".as_ref(),
+            "fam_4".as_ref(),
+            "--against".as_ref(),
+            missing.as_os_str(),
+        ],
+    );
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("no-such-pbrt-rs"), "{stderr}");

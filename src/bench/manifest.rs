@@ -540,9 +540,9 @@ mod tests {
         );
     }
 
-    #[test]
-    fn the_table_has_a_row_each_and_the_median_over_the_long_rows() {
-        let m = |image: &str, v3_wall: f64, wall: f64| Measured {
+    /// A 4-spp row that pbrt-v3 rendered in `v3_wall` seconds and pbrt-rs in `wall`.
+    fn measured(image: &str, v3_wall: f64, wall: f64, against: Option<Against>) -> Measured {
+        Measured {
             row: Row {
                 wall_s: v3_wall,
                 ..row(image, 4)
@@ -552,8 +552,13 @@ mod tests {
             rel_mse: 1e-3,
             v3_rel_mse: Some(2e-3),
             reference: "r_1024".into(),
-            against: None,
-        };
+            against,
+        }
+    }
+
+    #[test]
+    fn the_table_has_a_row_each_and_the_median_over_the_long_rows() {
+        let m = |image: &str, v3_wall: f64, wall: f64| measured(image, v3_wall, wall, None);
         let t = table(
             &[
                 m("s/a_4.exr", 1.0, 0.4),
@@ -577,21 +582,13 @@ mod tests {
 
     #[test]
     fn against_another_build_the_table_shows_both_and_their_ratio() {
-        let m = |image: &str, v3_wall: f64, wall: f64, other: f64, same_image| Measured {
-            row: Row {
-                wall_s: v3_wall,
-                ..row(image, 4)
-            },
-            wall_s: wall,
-            user_s: wall * 2.0,
-            rel_mse: 1e-3,
-            v3_rel_mse: Some(2e-3),
-            reference: "r_1024".into(),
-            against: Some(Against {
+        let m = |image: &str, v3_wall: f64, wall: f64, other: f64, same_image| {
+            let against = Against {
                 wall_s: other,
                 user_s: other * 2.0,
                 same_image,
-            }),
+            };
+            measured(image, v3_wall, wall, Some(against))
         };
         let t = table(
             &[
