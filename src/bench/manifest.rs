@@ -253,23 +253,24 @@ pub fn run(
     };
     let mut best = vec![(f64::INFINITY, f64::NAN); rows.len()];
     let mut best_other = best.clone();
+    let mut run_other = |i: usize, row: &Row| -> Result<(), String> {
+        if let Some(other) = settings.against {
+            let run = time_run(other, &out_path("other", i, row), row)?;
+            keep_fastest(&mut best_other[i], run);
+        }
+        Ok(())
+    };
     for round in 0..settings.rounds.max(1) {
         for (i, row) in rows.iter().enumerate() {
             let other_first = round % 2 == 1;
-            if let (Some(other), true) = (settings.against, other_first) {
-                keep_fastest(
-                    &mut best_other[i],
-                    time_run(other, &out_path("other", i, row), row)?,
-                );
+            if other_first {
+                run_other(i, row)?;
             }
             let this = time_run(settings.exe, &out_path("this", i, row), row)?;
             progress(round, row, this.0);
             keep_fastest(&mut best[i], this);
-            if let (Some(other), false) = (settings.against, other_first) {
-                keep_fastest(
-                    &mut best_other[i],
-                    time_run(other, &out_path("other", i, row), row)?,
-                );
+            if !other_first {
+                run_other(i, row)?;
             }
         }
     }
