@@ -164,7 +164,8 @@ impl Rng {
         below_one(self.uniform_u32() as f32 * f32::from_bits(0x2f80_0000))
     }
 
-    /// Skips `delta` outputs forward (or backward, if negative) in O(log |delta|).
+    /// Skips `delta` outputs forward (or backward, if negative): up to `JUMP_TABLE` forward in
+    /// one step from the table, otherwise in O(log |delta|).
     pub fn advance(&mut self, delta: i64) {
         if (0..=JUMP_TABLE as i64).contains(&delta) {
             self.state = self.state_ahead(delta as usize);
