@@ -706,8 +706,9 @@ impl FilmTile {
             for (i, slot) in out.iter_mut().enumerate() {
                 let f = ((first + i as i32) as f32 - discrete) * inv_radius * table_w;
                 // SAFETY: in [0, last] and not NaN (`f32::min` returns `last` for a NaN), so
-                // the truncation is exact
-                *slot = unsafe { f.abs().min(last).to_int_unchecked::<usize>() };
+                // the truncation is exact. (To i32, not usize: x86 truncates a float to a
+                // signed integer in one instruction, to an unsigned 64-bit one in eight.)
+                *slot = unsafe { f.abs().min(last).to_int_unchecked::<i32>() } as usize;
             }
             out
         };
@@ -764,7 +765,8 @@ impl FilmTile {
         let offsets = |out: &mut [u8], first: i32, discrete: f32, inv_radius: f32| {
             for (i, slot) in out.iter_mut().enumerate() {
                 let f = ((first + i as i32) as f32 - discrete) * inv_radius * table_w;
-                *slot = f.abs().min(last) as u8;
+                // SAFETY: as in `splat_square`
+                *slot = unsafe { f.abs().min(last).to_int_unchecked::<i32>() } as u8;
             }
         };
         let (mut ifx, mut ify) = ([0u8; N], [0u8; N]);
