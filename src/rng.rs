@@ -46,6 +46,32 @@ static JUMPS: [(u64, u64); JUMP_TABLE + 1] = {
     table
 };
 
+/// Bounds below which [`remainder`] needs no division.
+const FAST_REMAINDER_BOUNDS: usize = 1024;
+
+/// For `b` in `1..FAST_REMAINDER_BOUNDS`: `ceil(2^64 / b)` (0 for `b = 1`, as it wraps), the
+/// constant of Lemire, Kaser and Kurz's remainder by multiplication ("Faster Remainder by
+/// Direct Computation", 2019), exact for every 32-bit dividend and divisor.
+static REMAINDER_CONSTANTS: [u64; FAST_REMAINDER_BOUNDS] = {
+    let mut table = [0u64; FAST_REMAINDER_BOUNDS];
+    let mut b = 1;
+    while b < FAST_REMAINDER_BOUNDS {
+        table[b] = (u64::MAX / b as u64).wrapping_add(1);
+        b += 1;
+    }
+    table
+};
+
+/// `r % b` for `b` of at least 1: for the small bounds that samplers' shuffles draw below,
+/// two multiplications instead of a division, which takes several times longer.
+#[inline(always)]
+fn remainder(r: u32, b: u32) -> u32 {
+    match REMAINDER_CONSTANTS.get(b as usize) {
+        Some(&c) => ((u128::from(c.wrapping_mul(u64::from(r))) * u128::from(b)) >> 64) as u32,
+        None => r % b,
+    }
+}
+
 /// PCG32's XSH-RR output for the state `old` (drawn before the step from it).
 #[inline(always)]
 fn output(old: u64) -> u32 {
@@ -118,8 +144,8 @@ impl Rng {
         loop {
             let r = self.uniform_u32();
             // The threshold 2^32 mod b is below b, so it needs computing only for r < b
-            if r >= b || r >= b.wrapping_neg() % b {
-                return r % b;
+            if r >= b || r >= remainder(b.wrapping_neg(), b) {
+                return remainder(r, b);
             }
         }
     }
@@ -130,7 +156,7 @@ impl Rng {
         loop {
             let r = self.uniform_u32();
             // Accepted when r >= 2^32 mod b, which is below b
-            if r >= b || r >= b.wrapping_neg() % b {
+            if r >= b || r >= remainder(b.wrapping_neg(), b) {
                 return;
             }
         }
@@ -214,6 +240,20 @@ pub fn splitmix64(x: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn remainder_by_multiplication_is_the_remainder() {
+        let mut rng = Rng::with_sequence(7);
+        let bounds = (1..=FAST_REMAINDER_BOUNDS as u32 + 2).chain([4096, 1 << 31, u32::MAX]);
+        for b in bounds {
+            let mut dividends = vec![0, 1, b - 1, b, b.wrapping_neg(), u32::MAX, u32::MAX - 1];
+            dividends.extend((1..=8).map(|k| b.wrapping_mul(k).wrapping_sub(1)));
+            dividends.extend((0..200).map(|_| rng.uniform_u32()));
+            for r in dividends {
+                assert_eq!(remainder(r, b), r % b, "{r} % {b}");
+            }
+        }
+    }
 
     /// An independent, deliberately literal PCG32 (O'Neill's `pcg32_random_r`), used to check
     /// the optimised one above.
