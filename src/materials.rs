@@ -37,7 +37,13 @@ fn clamp_spectrum(s: Spectrum) -> Spectrum {
 
 impl Material {
     /// The BSDF at `si`, in `si`'s shading frame.
+    ///
+    /// Always inlined: returned from a call, the BSDF is copied out of the callee's frame,
+    /// and the copy's wide loads of it, just stored in pieces, wait for the stores. (Left to
+    /// itself, the profile-guided build inlines it or not depending on the profile; the
+    /// builds that did not took 2-4% longer on c_mirror_floor.)
     #[must_use]
+    #[inline(always)]
     pub fn compute_bsdf(&self, si: &SurfaceInteraction, mode: TransportMode) -> Bsdf {
         match *self {
             Material::Matte { kd, sigma } => {
