@@ -46,27 +46,28 @@ static JUMPS: [(u64, u64); JUMP_TABLE + 1] = {
     table
 };
 
-/// Bounds below which [`remainder`] needs no division.
+/// Bounds up to which [`remainder`] needs no division.
 const FAST_REMAINDER_BOUNDS: usize = 1024;
 
-/// For `b` in `1..FAST_REMAINDER_BOUNDS`: `ceil(2^64 / b)` (0 for `b = 1`, as it wraps), the
-/// constant of Lemire, Kaser and Kurz's remainder by multiplication ("Faster Remainder by
-/// Direct Computation", 2019), exact for every 32-bit dividend and divisor.
+/// At `b - 1` for `b` in `1..=FAST_REMAINDER_BOUNDS`: `ceil(2^64 / b)` (0 for `b = 1`, as it
+/// wraps), the constant of Lemire, Kaser and Kurz's remainder by multiplication ("Faster
+/// Remainder by Direct Computation", 2019), exact for every 32-bit dividend and divisor.
 static REMAINDER_CONSTANTS: [u64; FAST_REMAINDER_BOUNDS] = {
     let mut table = [0u64; FAST_REMAINDER_BOUNDS];
-    let mut b = 1;
-    while b < FAST_REMAINDER_BOUNDS {
-        table[b] = (u64::MAX / b as u64).wrapping_add(1);
-        b += 1;
+    let mut i = 0;
+    while i < FAST_REMAINDER_BOUNDS {
+        table[i] = (u64::MAX / (i as u64 + 1)).wrapping_add(1);
+        i += 1;
     }
     table
 };
 
-/// `r % b` for `b` of at least 1: for the small bounds that samplers' shuffles draw below,
-/// two multiplications instead of a division, which takes several times longer.
+/// `r % b`, panicking for `b = 0` as `%` does: for the small bounds that samplers' shuffles
+/// draw below, two multiplications instead of a division, which takes several times longer.
 #[inline(always)]
 fn remainder(r: u32, b: u32) -> u32 {
-    match REMAINDER_CONSTANTS.get(b as usize) {
+    // (b = 0 wraps to an index past the table, and divides)
+    match REMAINDER_CONSTANTS.get((b as usize).wrapping_sub(1)) {
         Some(&c) => ((u128::from(c.wrapping_mul(u64::from(r))) * u128::from(b)) >> 64) as u32,
         None => r % b,
     }
@@ -240,6 +241,12 @@ pub fn splitmix64(x: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    #[should_panic]
+    fn a_draw_below_zero_panics() {
+        Rng::new().uniform_u32_below(0);
+    }
 
     #[test]
     fn remainder_by_multiplication_is_the_remainder() {
