@@ -7,6 +7,11 @@
 //! widening both ends outward (`next_float_down` of `low`, `next_float_up` of `high`) is one
 //! `next_float_up` of each lane: on x86-64 the two ends are computed together in SSE lanes,
 //! every bound bit for bit what pbrt-v3's scalar code gives.
+//!
+//! [`Enclosed`] is a cheaper first attempt at the same computation: the same central value
+//! and a radius around it that the `EFloat` interval is known to lie within. Tests of the
+//! ends that the radius settles need no ends; the sphere takes the others again with
+//! `EFloat`.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -136,28 +141,220 @@ impl Neg for EFloat {
     }
 }
 
-/// Roots `(t0, t1)` of `a t^2 + b t + c` with their error intervals, `t0` the one with the
-/// smaller lower bound; `None` when the discriminant is negative (pbrt-v3 `Quadratic`).
-#[inline]
-pub(crate) fn quadratic(a: EFloat, b: EFloat, c: EFloat) -> Option<(EFloat, EFloat)> {
-    // The discriminant in double precision
-    let discrim = b.v as f64 * b.v as f64 - 4.0 * a.v as f64 * c.v as f64;
+/// The arithmetic the sphere's quadratic is written in: [`EFloat`], or plain `f32` for the
+/// central values alone, which are the same in both.
+pub(crate) trait Interval:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    /// A value with absolute error `err` (exact when `err` is 0).
+    fn new(v: f32, err: f32) -> Self;
+    /// The central value.
+    fn value(self) -> f32;
+}
+
+impl Interval for EFloat {
+    #[inline]
+    fn new(v: f32, err: f32) -> EFloat {
+        EFloat::new(v, err)
+    }
+
+    #[inline]
+    fn value(self) -> f32 {
+        self.v
+    }
+}
+
+impl Interval for f32 {
+    #[inline]
+    fn new(v: f32, _err: f32) -> f32 {
+        v
+    }
+
+    #[inline]
+    fn value(self) -> f32 {
+        self
+    }
+}
+
+/// The tests pbrt-v3 makes of `EFloat` interval ends, answered `None` where a cheaper stand-in
+/// for the interval cannot tell.
+pub(crate) trait Decides: Copy {
+    /// The central value.
+    fn central(self) -> f32;
+    /// Whether the interval's lower end is above `x`.
+    fn lower_above(self, x: f32) -> Option<bool>;
+    /// Whether the interval's upper end is above `x`.
+    fn upper_above(self, x: f32) -> Option<bool>;
+    /// Whether this interval's lower end is above `o`'s.
+    fn lower_above_lower(self, o: Self) -> Option<bool>;
+}
+
+impl Decides for EFloat {
+    #[inline]
+    fn central(self) -> f32 {
+        self.v
+    }
+
+    #[inline]
+    fn lower_above(self, x: f32) -> Option<bool> {
+        Some(self.lower_bound() > x)
+    }
+
+    #[inline]
+    fn upper_above(self, x: f32) -> Option<bool> {
+        Some(self.upper_bound() > x)
+    }
+
+    #[inline]
+    fn lower_above_lower(self, o: EFloat) -> Option<bool> {
+        Some(self.lower_bound() > o.lower_bound())
+    }
+}
+
+/// The central value of an [`EFloat`] computation, and a radius `r` such that the interval
+/// the computation gives lies in `[v - r, v + r]`. The interval also contains `v`: its ends
+/// are the same monotone operations as `v`'s, on ends that enclose the operands' central
+/// values, rounded outward.
+///
+/// The radius of a result comes from its operands' radii. An `EFloat` end is an operation
+/// on the operands' ends, rounded to nearest and then moved one ulp outward; the central
+/// value is the same operation on the central values, rounded. Together these move a result
+/// at most `3.0001 u |x| + 2^-146` from the exact operation's `x` (`u` = 2^-24; the
+/// absolute term for subnormals). So if the operands' ends lie within `reach` of the exact
+/// operation on their central values, the result's lie within
+/// `reach (1 + 4.0001 u) + 4.0001 u m + 2^-146` of its `v`, `m` bounding the operands' and
+/// the result's magnitudes as the operation needs. [`Enclosed::widened`] gives that with
+/// `SLACK` (64 `u`) for `4.0001 u`, which also covers the rounding of the radius's own
+/// arithmetic and lets a few operations be folded into one (each adding `4.0001 u` of
+/// relative slack), and `TINY` for `2^-146` and its multiples.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Enclosed {
+    pub v: f32,
+    r: f32,
+}
+
+impl Enclosed {
+    /// The relative slack of a radius.
+    pub const SLACK: f32 = 1.0 / (1u32 << 18) as f32;
+    /// The absolute slack of a radius: a normal `f32`, far above the subnormal range.
+    pub const TINY: f32 = 1e-30;
+
+    /// `v` with a radius for ends within `reach` of the exact result, `magnitude` bounding
+    /// the magnitudes involved.
+    #[inline(always)]
+    pub fn widened(v: f32, reach: f32, magnitude: f32) -> Enclosed {
+        Enclosed {
+            v,
+            r: reach * (1.0 + Enclosed::SLACK) + magnitude * Enclosed::SLACK + Enclosed::TINY,
+        }
+    }
+
+    /// `EFloat::new(v, err)`.
+    #[inline(always)]
+    pub fn new(v: f32, err: f32) -> Enclosed {
+        Enclosed::widened(v, err, v.abs() + err)
+    }
+
+    /// The radius: the interval's ends are within it of `v`.
+    #[inline(always)]
+    pub fn radius(self) -> f32 {
+        self.r
+    }
+
+    /// `EFloat`'s `a / b`. With `|b| > r_b` the divisor's interval keeps clear of zero, and
+    /// a corner `x / y` of the intervals is within `(r_a + |a / b| r_b) / (|b| - r_b)` of
+    /// `a / b`. Otherwise the radius is infinite, as `EFloat`'s interval may be.
+    #[inline(always)]
+    pub fn quotient(a: Enclosed, b: Enclosed) -> Enclosed {
+        let v = a.v / b.v;
+        let abs_b = b.v.abs();
+        if abs_b > b.r {
+            // (`v` is the exact quotient rounded, so `2 |v| + TINY` bounds that)
+            let quotient_bound = 2.0 * v.abs() + Enclosed::TINY;
+            let reach = (a.r + quotient_bound * b.r) / (abs_b - b.r);
+            Enclosed::widened(v, reach, quotient_bound)
+        } else {
+            Enclosed {
+                v,
+                r: f32::INFINITY,
+            }
+        }
+    }
+}
+
+impl Decides for Enclosed {
+    #[inline(always)]
+    fn central(self) -> f32 {
+        self.v
+    }
+
+    /// The lower end is at least `v - r` and at most `v`. (`v - x > r` as computed implies
+    /// it exactly: a rounded difference exceeds the `f32` `r` only if the exact one does.)
+    #[inline(always)]
+    fn lower_above(self, x: f32) -> Option<bool> {
+        if self.v - x > self.r {
+            Some(true)
+        } else if self.v <= x {
+            Some(false)
+        } else {
+            None
+        }
+    }
+
+    /// The upper end is at most `v + r` and at least `v`.
+    #[inline(always)]
+    fn upper_above(self, x: f32) -> Option<bool> {
+        if self.v > x {
+            Some(true)
+        } else if x - self.v > self.r {
+            Some(false)
+        } else {
+            None
+        }
+    }
+
+    /// `self`'s lower end is at least `v - r`, `o`'s at most `o.v`, and the other way round.
+    #[inline(always)]
+    fn lower_above_lower(self, o: Enclosed) -> Option<bool> {
+        if self.v - o.v > self.r {
+            Some(true)
+        } else if o.v - self.v > o.r {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+/// pbrt-v3's `Quadratic` up to the order of the roots: `(q / a, c / q)`, `None` when the
+/// discriminant (of the central values, in `f64`) is negative.
+#[inline(always)]
+pub(crate) fn unordered_roots<T: Interval>(a: T, b: T, c: T) -> Option<(T, T)> {
+    let (av, bv, cv) = (a.value(), b.value(), c.value());
+    let discrim = f64::from(bv) * f64::from(bv) - 4.0 * f64::from(av) * f64::from(cv);
     if discrim < 0.0 {
         return None;
     }
     let root_discrim = discrim.sqrt();
-    let float_root_discrim = EFloat::new(
+    let float_root_discrim = T::new(
         root_discrim as f32,
-        (MACHINE_EPSILON as f64 * root_discrim) as f32,
+        (f64::from(MACHINE_EPSILON) * root_discrim) as f32,
     );
     // Numerically stable form of the roots
-    let q = if b.v < 0.0 {
-        -0.5 * (b - float_root_discrim)
+    let minus_half = T::new(-0.5, 0.0);
+    let q = if bv < 0.0 {
+        minus_half * (b - float_root_discrim)
     } else {
-        -0.5 * (b + float_root_discrim)
+        minus_half * (b + float_root_discrim)
     };
-    let t0 = q / a;
-    let t1 = c / q;
+    Some((q / a, c / q))
+}
+
+/// Roots `(t0, t1)` of `a t^2 + b t + c` with their error intervals, `t0` the one with the
+/// smaller lower bound; `None` when the discriminant is negative (pbrt-v3 `Quadratic`).
+#[inline]
+pub(crate) fn quadratic(a: EFloat, b: EFloat, c: EFloat) -> Option<(EFloat, EFloat)> {
+    let (t0, t1) = unordered_roots(a, b, c)?;
     if t0.lower_bound() > t1.lower_bound() {
         Some((t1, t0))
     } else {
@@ -500,6 +697,41 @@ mod tests {
             assert!(same(2.0 * a, Reference::new(2.0, 0.0).mul(ra)));
             assert_eq!((a * b).v.to_bits(), (va * vb).to_bits());
         }
+    }
+
+    /// `Enclosed::new` and `Enclosed::quotient` take in `EFloat`'s intervals, which contain
+    /// their central values, over the whole range of magnitudes.
+    #[test]
+    fn enclosed_operations_take_in_the_intervals() {
+        let within = |e: EFloat, n: Enclosed| {
+            let (lo, hi, v) = (
+                f64::from(e.lower_bound()),
+                f64::from(e.upper_bound()),
+                f64::from(e.v),
+            );
+            let r = f64::from(n.radius());
+            if v.is_nan() {
+                // (0 / 0: no central value to decide by, and `Enclosed` decides nothing)
+                return n.v.is_nan();
+            }
+            e.v.to_bits() == n.v.to_bits()
+                && lo <= v
+                && v <= hi
+                && (!r.is_finite() || (lo >= v - r && hi <= v + r))
+        };
+        let mut rng = Rng::with_sequence(9);
+        let mut finite_quotients = 0;
+        for _ in 0..200_000 {
+            let (va, ea) = random_value(&mut rng);
+            let (vb, eb) = random_value(&mut rng);
+            let (a, b) = (EFloat::new(va, ea), EFloat::new(vb, eb));
+            let (na, nb) = (Enclosed::new(va, ea), Enclosed::new(vb, eb));
+            assert!(within(a, na), "new({va}, {ea})");
+            let q = Enclosed::quotient(na, nb);
+            assert!(within(a / b, q), "{a:?} / {b:?}: {q:?}");
+            finite_quotients += usize::from(q.radius().is_finite());
+        }
+        assert!(finite_quotients > 100_000, "{finite_quotients}");
     }
 
     #[test]

@@ -5,12 +5,13 @@
 
 use std::f32::consts::PI;
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3A};
 
-use super::efloat::{quadratic, EFloat};
+use super::efloat::{quadratic, unordered_roots, Decides, EFloat, Enclosed, Interval};
 use super::{area_to_solid_angle, transform_interaction, Hit, Shape, Sphere};
 use crate::geometry::{
     coordinate_system, gamma, offset_ray_origin, spherical_direction, Bounds3, Ray, Transform,
+    MACHINE_EPSILON,
 };
 use crate::interaction::{Interaction, SurfaceInteraction};
 use crate::sampling::{uniform_cone_pdf, uniform_sample_sphere};
@@ -90,18 +91,7 @@ impl Sphere {
         if misses_sphere(ray.o, ray.d, self.radius) {
             return None;
         }
-
-        // Compute quadratic sphere coefficients with their error intervals
-        let ox = EFloat::new(ray.o.x, o_err.x);
-        let oy = EFloat::new(ray.o.y, o_err.y);
-        let oz = EFloat::new(ray.o.z, o_err.z);
-        let dx = EFloat::new(ray.d.x, d_err.x);
-        let dy = EFloat::new(ray.d.y, d_err.y);
-        let dz = EFloat::new(ray.d.z, d_err.z);
-        let a = dx * dx + dy * dy + dz * dz;
-        let b = 2.0 * (dx * ox + dy * oy + dz * oz);
-        let radius = EFloat::exact(self.radius);
-        let c = ox * ox + oy * oy + oz * oz - radius * radius;
+        let (a, b, c) = coefficients::<EFloat>(&ray, o_err, d_err, self.radius);
 
         // Solve quadratic equation for t values
         let (t0, t1) = quadratic(a, b, c)?;
@@ -113,8 +103,29 @@ impl Sphere {
         Some((ray, t0, t1))
     }
 
+    /// For a whole sphere: the object-space ray and the `t` of its hit. The roots are first
+    /// found as [`Enclosed`] values, which settle pbrt-v3's tests of the interval ends for
+    /// nearly every ray; the rest, rays that graze the sphere or start on it, are solved
+    /// again with [`EFloat`] intervals.
+    #[inline]
+    fn whole_hit(&self, r: &Ray) -> Option<(Ray, f32)> {
+        let (ray, o_err, d_err) = self.world_to_object.ray_with_error(r);
+        let roots = enclosed_roots(&ray, o_err, d_err, self.radius);
+        let t = whole_sphere_t(roots, ray.t_max)
+            .unwrap_or_else(|| exact_whole_sphere_t(&ray, o_err, d_err, self.radius))?;
+        Some((ray, t))
+    }
+
     /// On a hit, `data` is the refined object-space point.
     pub fn intersect_hit(&self, r: &Ray) -> Option<Hit> {
+        if self.is_whole() {
+            let (ray, t) = self.whole_hit(r)?;
+            return Some(Hit {
+                t,
+                data: self.refine(&ray, t),
+                extra: 0.0,
+            });
+        }
         let (ray, t0, t1) = self.roots(r)?;
         let mut t_hit = t0;
         if t_hit.lower_bound() <= 0.0 {
@@ -126,7 +137,7 @@ impl Sphere {
         let mut p = self.refine(&ray, t_hit.v);
 
         // Test sphere intersection against clipping parameters, then try the far root
-        if !self.is_whole() && self.clipped(p) {
+        if self.clipped(p) {
             if t_hit == t1 || t1.upper_bound() > ray.t_max {
                 return None;
             }
@@ -146,13 +157,11 @@ impl Sphere {
     /// Whether [`Sphere::intersect_hit`] finds a hit; a whole sphere's hit point is not
     /// needed for that.
     pub fn intersect_p(&self, r: &Ray) -> bool {
-        if !self.is_whole() {
-            return self.intersect_hit(r).is_some();
+        if self.is_whole() {
+            self.whole_hit(r).is_some()
+        } else {
+            self.intersect_hit(r).is_some()
         }
-        let Some((ray, t0, t1)) = self.roots(r) else {
-            return false;
-        };
-        t0.lower_bound() > 0.0 || t1.upper_bound() <= ray.t_max
     }
 
     pub fn interaction(&self, r: &Ray, hit: &Hit) -> SurfaceInteraction {
@@ -337,21 +346,216 @@ fn phi_of(p: Vec3) -> f32 {
     }
 }
 
+/// The coefficients `(a, b, c)` of the quadratic `a t^2 + b t + c` whose roots are where the
+/// ray `o + t d`, its coordinates with errors `o_err` and `d_err`, meets a sphere of
+/// `radius`, in pbrt-v3's order of operations.
+#[inline(always)]
+fn coefficients<T: Interval>(ray: &Ray, o_err: Vec3, d_err: Vec3, radius: f32) -> (T, T, T) {
+    let ox = T::new(ray.o.x, o_err.x);
+    let oy = T::new(ray.o.y, o_err.y);
+    let oz = T::new(ray.o.z, o_err.z);
+    let dx = T::new(ray.d.x, d_err.x);
+    let dy = T::new(ray.d.y, d_err.y);
+    let dz = T::new(ray.d.z, d_err.z);
+    let a = dx * dx + dy * dy + dz * dz;
+    let b = T::new(2.0, 0.0) * (dx * ox + dy * oy + dz * oz);
+    let radius = T::new(radius, 0.0);
+    let c = ox * ox + oy * oy + oz * oz - radius * radius;
+    (a, b, c)
+}
+
+/// The roots `(q / a, c / q)` that [`quadratic`] finds for the sphere, before it orders
+/// them, as [`Enclosed`] values; `None` when the discriminant is negative. Each
+/// coefficient's radius is folded over its operations: for `a = dx dx + dy dy + dz dz`, the
+/// products' corners lie within `sum(2 |d| e_d + e_d^2)` of the exact products, and three
+/// operations add `3 x 4.0001 u` of slack at most.
+#[inline(always)]
+fn enclosed_roots(
+    ray: &Ray,
+    o_err: Vec3,
+    d_err: Vec3,
+    radius: f32,
+) -> Option<(Enclosed, Enclosed)> {
+    let (av, bv, cv) = coefficients::<f32>(ray, Vec3::ZERO, Vec3::ZERO, radius);
+    let discrim = f64::from(bv) * f64::from(bv) - 4.0 * f64::from(av) * f64::from(cv);
+    if discrim < 0.0 {
+        return None;
+    }
+    let (o, d) = (Vec3A::from(ray.o).abs(), Vec3A::from(ray.d).abs());
+    // The coordinates' radii, as `Enclosed::new` gives them
+    let input_radius = |v: Vec3A, err: Vec3A| {
+        err * (1.0 + Enclosed::SLACK) + (v + err) * Enclosed::SLACK + Vec3A::splat(Enclosed::TINY)
+    };
+    let (e_o, e_d) = (input_radius(o, o_err.into()), input_radius(d, d_err.into()));
+    let a = Enclosed::widened(av, e_d.dot(2.0 * d + e_d), d.dot(d));
+    // (twice the sum's radius: the doubling is one more operation)
+    let b = Enclosed::widened(bv, 2.0 * (d.dot(e_o) + e_d.dot(o + e_o)), 2.0 * d.dot(o));
+    let c = Enclosed::widened(cv, e_o.dot(2.0 * o + e_o), o.dot(o) + radius * radius);
+
+    let root_discrim = discrim.sqrt();
+    let float_root_discrim = Enclosed::new(
+        root_discrim as f32,
+        (f64::from(MACHINE_EPSILON) * root_discrim) as f32,
+    );
+    let rd = float_root_discrim.v;
+    let qv = if bv < 0.0 {
+        -0.5 * (bv - rd)
+    } else {
+        -0.5 * (bv + rd)
+    };
+    // A sum, then a halving
+    let q = Enclosed::widened(
+        qv,
+        0.5 * (b.radius() + float_root_discrim.radius()),
+        0.5 * (bv.abs() + rd.abs()),
+    );
+    Some((Enclosed::quotient(q, a), Enclosed::quotient(c, q)))
+}
+
+/// pbrt-v3's tests of a whole sphere's unordered `roots` (`None`: no real roots): `Some(t)`
+/// of the hit, or `Some(None)` for a miss, as `EFloat` intervals decide them; `None` where
+/// `T` cannot tell.
+#[inline(always)]
+fn whole_sphere_t<T: Decides>(roots: Option<(T, T)>, t_max: f32) -> Option<Option<f32>> {
+    let Some((mut t0, mut t1)) = roots else {
+        return Some(None);
+    };
+    if t0.lower_above_lower(t1)? {
+        std::mem::swap(&mut t0, &mut t1);
+    }
+    // Check quadric shape t0 and t1 for nearest intersection
+    if t0.upper_above(t_max)? || !t1.lower_above(0.0)? {
+        return Some(None);
+    }
+    if t0.lower_above(0.0)? {
+        return Some(Some(t0.central()));
+    }
+    Some((!t1.upper_above(t_max)?).then(|| t1.central()))
+}
+
+/// [`whole_sphere_t`] with `EFloat` intervals, which decide every test; kept out of line, as
+/// few rays need it.
+#[cold]
+#[inline(never)]
+fn exact_whole_sphere_t(ray: &Ray, o_err: Vec3, d_err: Vec3, radius: f32) -> Option<f32> {
+    let (a, b, c) = coefficients::<EFloat>(ray, o_err, d_err, radius);
+    whole_sphere_t(unordered_roots(a, b, c), ray.t_max).flatten()
+}
+
 /// Whether the quadratic of a ray `o + t d` against a sphere of `radius` has a negative
 /// discriminant: the central values of [`quadratic`]'s coefficients, with the same `f32`
 /// operations (the error intervals never change them) and the same `f64` discriminant, so
 /// this decides exactly as `quadratic` does, without the cost of the intervals.
 #[inline]
 fn misses_sphere(o: Vec3, d: Vec3, radius: f32) -> bool {
-    let a = d.x * d.x + d.y * d.y + d.z * d.z;
-    let b = 2.0 * (d.x * o.x + d.y * o.y + d.z * o.z);
-    let c = o.x * o.x + o.y * o.y + o.z * o.z - radius * radius;
-    f64::from(b) * f64::from(b) - 4.0 * f64::from(a) * f64::from(c) < 0.0
+    let ray = Ray::new(o, d);
+    let (a, b, c) = coefficients::<f32>(&ray, Vec3::ZERO, Vec3::ZERO, radius);
+    unordered_roots(a, b, c).is_none()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// World rays at a transformed sphere, in object space with their errors: aimed near
+    /// the silhouette, started on the surface (as shadow and reflection rays are), from
+    /// inside, and at random; `t_max` infinite, random, or next to a root.
+    fn object_rays(seed: u64, n: usize) -> Vec<(Sphere, Ray, Vec3, Vec3)> {
+        let mut rng = crate::rng::Rng::with_sequence(seed);
+        let mut u = move || rng.uniform_f32() * 2.0 - 1.0;
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let radius = 10f32.powf(3.0 * u());
+            let to_world = Transform::translate(Vec3::new(u(), u(), u()) * 5.0 * radius)
+                * Transform::rotate(180.0 * u(), Vec3::new(u(), u(), u() + 2.0))
+                * Transform::scale(Vec3::splat(1.0 + 0.5 * u()));
+            let sphere = Sphere::new(&to_world, false, radius, -radius, radius, 360.0);
+            let on_surface = |v: Vec3| to_world.point(v.normalize_or_zero() * radius);
+            let dir = Vec3::new(u(), u(), u());
+            let (o, d) = match k % 4 {
+                0 => {
+                    let o = to_world.point(Vec3::new(u(), u(), u()) * 6.0 * radius);
+                    let target = to_world.point(
+                        Vec3::new(u(), u(), u()).normalize_or_zero() * radius * (1.0 + 1e-4 * u()),
+                    );
+                    (o, target - o)
+                }
+                1 => (on_surface(Vec3::new(u(), u(), u())), dir),
+                2 => (to_world.point(Vec3::new(u(), u(), u()) * 0.5 * radius), dir),
+                _ => (to_world.point(Vec3::new(u(), u(), u()) * 6.0 * radius), dir),
+            };
+            let mut world = Ray::new(o, d);
+            world.t_max = match k % 3 {
+                0 => f32::INFINITY,
+                _ => 12.0 * radius * (u() + 1.0) / d.length().max(1e-6),
+            };
+            let (mut ray, o_err, d_err) = sphere.world_to_object.ray_with_error(&world);
+            if k % 5 == 0 {
+                // Next to one of the roots
+                let exact = coefficients::<EFloat>(&ray, o_err, d_err, radius);
+                if let Some((t0, t1)) = unordered_roots(exact.0, exact.1, exact.2) {
+                    let t = if k % 2 == 0 { t0.v } else { t1.v };
+                    ray.t_max = t * (1.0 + 1e-6 * u());
+                }
+            }
+            out.push((sphere, ray, o_err, d_err));
+        }
+        out
+    }
+
+    /// The enclosed roots have the intervals' central values, bit for bit, and radii that
+    /// take in the intervals.
+    #[test]
+    fn enclosed_roots_take_in_the_intervals() {
+        let mut roots = 0;
+        for (sphere, ray, o_err, d_err) in object_rays(21, 200_000) {
+            let (a, b, c) = coefficients::<EFloat>(&ray, o_err, d_err, sphere.radius);
+            let exact = unordered_roots(a, b, c);
+            let enclosed = enclosed_roots(&ray, o_err, d_err, sphere.radius);
+            assert_eq!(exact.is_some(), enclosed.is_some(), "{ray:?}");
+            let (Some((t0, t1)), Some((e0, e1))) = (exact, enclosed) else {
+                continue;
+            };
+            roots += 1;
+            for (t, e) in [(t0, e0), (t1, e1)] {
+                assert_eq!(t.v.to_bits(), e.v.to_bits(), "{ray:?}");
+                let (lo, hi, v) = (
+                    f64::from(t.lower_bound()),
+                    f64::from(t.upper_bound()),
+                    f64::from(t.v),
+                );
+                let r = f64::from(e.radius());
+                assert!(lo <= v && v <= hi, "{t:?} does not contain its value");
+                assert!(
+                    lo >= v - r && hi <= v + r,
+                    "{t:?} not within {r} of {v}, {ray:?}"
+                );
+            }
+        }
+        assert!(roots > 50_000, "{roots} rays with roots");
+    }
+
+    /// Where the enclosed roots settle pbrt-v3's tests, they settle them as the intervals
+    /// do, and they settle them for nearly every ray that is not right at a root.
+    #[test]
+    fn enclosed_tests_agree_with_the_intervals() {
+        let (mut settled, mut unsettled) = (0, 0);
+        for (sphere, ray, o_err, d_err) in object_rays(22, 200_000) {
+            let exact = exact_whole_sphere_t(&ray, o_err, d_err, sphere.radius);
+            let enclosed = enclosed_roots(&ray, o_err, d_err, sphere.radius);
+            match whole_sphere_t(enclosed, ray.t_max) {
+                Some(t) => {
+                    settled += 1;
+                    assert_eq!(t.map(f32::to_bits), exact.map(f32::to_bits), "{ray:?}");
+                }
+                None => unsettled += 1,
+            }
+        }
+        assert!(
+            unsettled * 10 < settled,
+            "{settled} settled, {unsettled} not"
+        );
+    }
 
     /// The cheap miss test agrees with the interval quadratic on random rays, grazing ones
     /// included.
