@@ -56,8 +56,6 @@ pub struct Sphere {
     pub theta_min: f32,
     pub theta_max: f32,
     pub phi_max: f32,
-    /// Whether no hit can be clipped away (see `Sphere::new`).
-    whole: bool,
 }
 
 /// pbrt-v3's `Disk`: height, radius, innerradius, phimax.

@@ -28,21 +28,17 @@ impl Sphere {
         phi_max_deg: f32,
     ) -> Sphere {
         let (lo, hi) = (z_min.min(z_max), z_min.max(z_max));
-        let (z_min, z_max) = (lo.clamp(-radius, radius), hi.clamp(-radius, radius));
-        let phi_max = phi_max_deg.clamp(0.0, 360.0).to_radians();
         Sphere {
             object_to_world: *object_to_world,
             world_to_object: object_to_world.inverse(),
             reverse_orientation,
             transform_swaps_handedness: object_to_world.swaps_handedness(),
             radius,
-            z_min,
-            z_max,
+            z_min: lo.clamp(-radius, radius),
+            z_max: hi.clamp(-radius, radius),
             theta_min: (lo / radius).clamp(-1.0, 1.0).acos(),
             theta_max: (hi / radius).clamp(-1.0, 1.0).acos(),
-            phi_max,
-            // The whole z range and all of phi (`phi_of` never exceeds `2 pi` as an `f32`)
-            whole: z_min <= -radius && z_max >= radius && phi_max >= 2.0 * PI,
+            phi_max: phi_max_deg.clamp(0.0, 360.0).to_radians(),
         }
     }
 
@@ -72,10 +68,11 @@ impl Sphere {
         p
     }
 
-    /// Whether no hit can be clipped away: the sphere spans its whole z range and all of phi.
+    /// Whether no hit can be clipped away: the sphere spans its whole z range and all of phi
+    /// (`phi_of` never exceeds `2 pi` as an `f32`).
     #[inline]
     fn is_whole(&self) -> bool {
-        self.whole
+        self.z_min <= -self.radius && self.z_max >= self.radius && self.phi_max >= 2.0 * PI
     }
 
     #[inline]
