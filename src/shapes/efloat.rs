@@ -212,9 +212,11 @@ impl Decides for EFloat {
 }
 
 /// The central value of an [`EFloat`] computation, and a radius `r` such that the interval
-/// the computation gives lies in `[v - r, v + r]`. The interval also contains `v`: its ends
-/// are the same monotone operations as `v`'s, on ends that enclose the operands' central
-/// values, rounded outward.
+/// the computation gives lies in `[v - r, v + r]`. While `r` is finite, the interval also
+/// contains `v`: its ends are then finite, and the same monotone operations as `v`'s on ends
+/// that enclose the operands' central values, rounded outward. An infinite or NaN `r` (a
+/// divisor not clear of zero, or an overflow on the way, where `EFloat`'s ends may be NaN)
+/// decides nothing.
 ///
 /// The radius of a result comes from its operands' radii. An `EFloat` end is an operation
 /// on the operands' ends, rounded to nearest and then moved one ulp outward; the central
@@ -292,7 +294,9 @@ impl Decides for Enclosed {
     /// it exactly: a rounded difference exceeds the `f32` `r` only if the exact one does.)
     #[inline(always)]
     fn lower_above(self, x: f32) -> Option<bool> {
-        if self.v - x > self.r {
+        if !self.r.is_finite() {
+            None
+        } else if self.v - x > self.r {
             Some(true)
         } else if self.v <= x {
             Some(false)
@@ -304,7 +308,9 @@ impl Decides for Enclosed {
     /// The upper end is at most `v + r` and at least `v`.
     #[inline(always)]
     fn upper_above(self, x: f32) -> Option<bool> {
-        if self.v > x {
+        if !self.r.is_finite() {
+            None
+        } else if self.v > x {
             Some(true)
         } else if x - self.v > self.r {
             Some(false)
@@ -316,7 +322,9 @@ impl Decides for Enclosed {
     /// `self`'s lower end is at least `v - r`, `o`'s at most `o.v`, and the other way round.
     #[inline(always)]
     fn lower_above_lower(self, o: Enclosed) -> Option<bool> {
-        if self.v - o.v > self.r {
+        if !(self.r.is_finite() && o.r.is_finite()) {
+            None
+        } else if self.v - o.v > self.r {
             Some(true)
         } else if o.v - self.v > o.r {
             Some(false)
@@ -710,14 +718,11 @@ mod tests {
                 f64::from(e.v),
             );
             let r = f64::from(n.radius());
-            if v.is_nan() {
-                // (0 / 0: no central value to decide by, and `Enclosed` decides nothing)
-                return n.v.is_nan();
+            if !r.is_finite() {
+                // Nothing is claimed but the central value
+                return e.v.to_bits() == n.v.to_bits() || (e.v.is_nan() && n.v.is_nan());
             }
-            e.v.to_bits() == n.v.to_bits()
-                && lo <= v
-                && v <= hi
-                && (!r.is_finite() || (lo >= v - r && hi <= v + r))
+            e.v.to_bits() == n.v.to_bits() && lo <= v && v <= hi && lo >= v - r && hi <= v + r
         };
         let mut rng = Rng::with_sequence(9);
         let mut finite_quotients = 0;
@@ -732,6 +737,28 @@ mod tests {
             finite_quotients += usize::from(q.radius().is_finite());
         }
         assert!(finite_quotients > 100_000, "{finite_quotients}");
+    }
+
+    /// An `Enclosed` without a finite radius decides nothing: `EFloat`'s quotient by an
+    /// interval that touches zero may have NaN ends.
+    #[test]
+    fn an_unbounded_enclosure_decides_nothing() {
+        let one = Enclosed::new(1.0, 0.0);
+        for divisor in [Enclosed::new(0.0, 1.0), Enclosed::new(1e-3, 1.0)] {
+            let q = Enclosed::quotient(one, divisor);
+            assert!(!q.radius().is_finite());
+            for x in [-1e30, -1.0, 0.0, 1.0, 1e30] {
+                assert_eq!(q.lower_above(x), None);
+                assert_eq!(q.upper_above(x), None);
+            }
+            assert_eq!(q.lower_above_lower(one), None);
+            assert_eq!(one.lower_above_lower(q), None);
+        }
+        // A bounded one decides what its radius settles
+        assert_eq!(one.lower_above(0.5), Some(true));
+        assert_eq!(one.upper_above(2.0), Some(false));
+        assert_eq!(one.lower_above(1.0), Some(false));
+        assert_eq!(one.upper_above(1.0), None);
     }
 
     #[test]
