@@ -166,19 +166,19 @@ impl Rng {
     /// Draws exactly what `uniform_u32_below(count)`, `uniform_u32_below(count - 1)`, ...,
     /// `uniform_u32_below(1)` draw, one after the other (a shuffle's draws), without computing
     /// the results. A draw can be rejected only if its 32 bits are below its bound; when none
-    /// of the `count` draws ahead is, each is accepted at once and the generator jumps over
-    /// them, and otherwise it steps through them.
+    /// of the `count` draws ahead is, each is accepted at once, and the state the check
+    /// stepped to is the generator's; otherwise it steps through them again, rejections
+    /// included.
     pub fn skip_u32_below_descending(&mut self, count: usize) {
-        if count <= JUMP_TABLE {
-            let mut maybe_rejected = false;
-            for i in 0..count {
-                let bound = (count - i) as u32;
-                maybe_rejected |= output(self.state_ahead(i)) < bound;
-            }
-            if !maybe_rejected {
-                self.state = self.state_ahead(count);
-                return;
-            }
+        let mut state = self.state;
+        let mut maybe_rejected = false;
+        for i in 0..count {
+            maybe_rejected |= output(state) < (count - i) as u32;
+            state = state.wrapping_mul(PCG32_MULT).wrapping_add(self.inc);
+        }
+        if !maybe_rejected {
+            self.state = state;
+            return;
         }
         for i in 0..count {
             self.skip_u32_below((count - i) as u32);
@@ -424,7 +424,7 @@ mod tests {
 
     /// The skip of a shuffle's draws steps as the draws do: on ordinary sequences, and where a
     /// draw is rejected (a state of 0 gives the output 0, below `2^32 mod b` for `b = 3`), at
-    /// the first draw, in the middle, at the last one, and past the jump table.
+    /// the first draw, in the middle, at the last one, and in shuffles of up to 301 items.
     #[test]
     fn skip_below_descending_draws_what_a_shuffle_draws() {
         let shuffle_draws = |rng: &mut Rng, count: usize| {
