@@ -170,14 +170,13 @@ impl Rng {
     /// stepped to is the generator's; otherwise it steps through them again, rejections
     /// included.
     pub fn skip_u32_below_descending(&mut self, count: usize) {
-        let mut state = self.state;
+        let mut ahead = self.clone();
         let mut maybe_rejected = false;
         for i in 0..count {
-            maybe_rejected |= output(state) < (count - i) as u32;
-            state = state.wrapping_mul(PCG32_MULT).wrapping_add(self.inc);
+            maybe_rejected |= ahead.uniform_u32() < (count - i) as u32;
         }
         if !maybe_rejected {
-            self.state = state;
+            *self = ahead;
             return;
         }
         for i in 0..count {
