@@ -13,7 +13,7 @@ mod wide;
 use std::mem::MaybeUninit;
 use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 use crate::geometry::{gamma, Bounds3, Ray};
 use crate::interaction::SurfaceInteraction;
@@ -90,7 +90,7 @@ impl Prim<'_> {
     /// `Triangle::interaction_with_vertices`).
     fn grouped_interaction(
         &self,
-        p: [Vec3; 3],
+        p: [Vec3A; 3],
         ray: &Ray,
         h: &Hit,
         lean: bool,
@@ -107,7 +107,7 @@ impl Prim<'_> {
     }
 
     /// The [`HitConstants`] of a triangle that went into a group, whose vertices are `p`.
-    fn hit_constants(&self, p: [Vec3; 3]) -> Option<HitConstants> {
+    fn hit_constants(&self, p: [Vec3A; 3]) -> Option<HitConstants> {
         match self {
             Prim::One(Primitive {
                 shape: Shape::Triangle(t),

@@ -151,25 +151,28 @@ impl Camera {
     #[must_use]
     pub fn generate_ray(&self, sample: &CameraSample) -> (Ray, f32) {
         let p_camera = self.raster_to_camera_point(sample.p_film);
-        let mut ray = match self.projection {
-            Projection::Perspective => Ray::new(Vec3::ZERO, p_camera.normalize()),
-            Projection::Orthographic => Ray::new(p_camera, Vec3::Z),
+        let (mut o, mut d) = match self.projection {
+            Projection::Perspective => (Vec3::ZERO, p_camera.normalize()),
+            Projection::Orthographic => (p_camera, Vec3::Z),
         };
         // Modify the ray for depth of field
         if self.lens_radius > 0.0 {
             let p_lens = self.lens_radius * concentric_sample_disk(sample.p_lens);
-            let ft = self.focal_distance / ray.d.z;
-            let p_focus = ray.at(ft);
-            ray.o = match self.projection {
+            let ft = self.focal_distance / d.z;
+            let p_focus = o + d * ft;
+            o = match self.projection {
                 Projection::Perspective => Vec3::new(p_lens.x, p_lens.y, 0.0),
                 Projection::Orthographic => {
                     Vec3::new(p_camera.x + p_lens.x, p_camera.y + p_lens.y, 0.0)
                 }
             };
-            ray.d = (p_focus - ray.o).normalize();
+            d = (p_focus - o).normalize();
         }
-        ray.time = self.shutter_open + sample.time * (self.shutter_close - self.shutter_open);
-        (self.camera_to_world.ray(&ray), 1.0)
+        let time = self.shutter_open + sample.time * (self.shutter_close - self.shutter_open);
+        // The camera-space ray's parts are passed as values: a `Ray` built on the stack and
+        // read back by the transform took wider loads than its stores, which wait for them
+        let ray = self.camera_to_world.ray_parts(o, d, f32::INFINITY, time);
+        (ray, 1.0)
     }
 
     /// `raster_to_camera.point` of the film point `p` (at z = 0), bit for bit.

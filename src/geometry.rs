@@ -559,10 +559,16 @@ impl Transform {
     /// error bound, so the transformed origin is never behind the true one.
     #[must_use]
     pub fn ray(&self, r: &Ray) -> Ray {
-        let (mut o, o_error) = self.point_with_error_lanes(r.o);
-        let d = Vec3A::from(self.vector(r.d));
+        self.ray_parts(r.o, r.d, r.t_max, r.time)
+    }
+
+    /// [`Transform::ray`] of the ray with origin `o`, direction `d`, `t_max` and `time`.
+    #[must_use]
+    #[inline(always)]
+    pub fn ray_parts(&self, o: Vec3, d: Vec3, mut t_max: f32, time: f32) -> Ray {
+        let (mut o, o_error) = self.point_with_error_lanes(o);
+        let d = Vec3A::from(self.vector(d));
         let length_squared = d.length_squared();
-        let mut t_max = r.t_max;
         if length_squared > 0.0 {
             let dt = d.abs().dot(o_error) / length_squared;
             o += d * dt;
@@ -572,7 +578,7 @@ impl Transform {
             o: o.into(),
             d: d.into(),
             t_max,
-            time: r.time,
+            time,
         }
     }
 

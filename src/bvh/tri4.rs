@@ -6,7 +6,7 @@
 
 use std::ops::{Add, BitAnd, BitOr, Deref, Div, Mul, Not, Sub};
 
-use glam::{BVec4A, Vec3, Vec4};
+use glam::{BVec4A, Vec3, Vec3A, Vec4};
 
 use crate::geometry::gamma;
 use crate::shapes::{intersect_watertight_with, WatertightRay};
@@ -39,10 +39,12 @@ impl TriGroup {
         }
     }
 
-    /// The vertices of `lane`.
-    pub(super) fn vertices(&self, lane: usize) -> [Vec3; 3] {
+    /// The vertices of `lane`, made in registers: as an array of `Vec3`s they went through
+    /// the stack in scalar stores, which the interaction's wide loads of them waited for.
+    #[inline(always)]
+    pub(super) fn vertices(&self, lane: usize) -> [Vec3A; 3] {
         self.v
-            .map(|vertex| Vec3::new(vertex[0][lane], vertex[1][lane], vertex[2][lane]))
+            .map(|vertex| Vec3A::new(vertex[0][lane], vertex[1][lane], vertex[2][lane]))
     }
 }
 
@@ -202,7 +204,7 @@ fn batches(count: u32) -> impl Iterator<Item = (usize, usize, u32)> {
 
 /// Lane `i` of consecutive `groups`: its vertices.
 fn vertices(groups: &[TriGroup], i: usize) -> [Vec3; 3] {
-    groups[i / 4].vertices(i % 4)
+    groups[i / 4].vertices(i % 4).map(Vec3::from)
 }
 
 /// The closest hit among the first `n` lanes of `groups` (one group for `Vec4`, two for

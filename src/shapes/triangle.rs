@@ -211,8 +211,8 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
     fn interaction_for(&self, ray: &Ray, hit: &Hit, lean: bool) -> SurfaceInteraction {
         let mesh = &*self.mesh;
         let v = mesh.vertex_indices(self.index);
-        let p = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]];
-        let constants = HitConstants::of(mesh, p.map(Vec3A::from), v, lean);
+        let p = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]].map(Vec3A::from);
+        let constants = HitConstants::of(mesh, p, v, lean);
         interaction_with(mesh, p, v, ray, hit, lean, &constants)
     }
 
@@ -224,7 +224,7 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
     /// vertices `p`, and `lean` true: what every hit computes the same is then taken from it.
     pub(crate) fn interaction_with_vertices(
         &self,
-        p: [Vec3; 3],
+        p: [Vec3A; 3],
         ray: &Ray,
         hit: &Hit,
         lean: bool,
@@ -234,7 +234,7 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         let v = self.shading_indices();
         let constants = match constants {
             Some(c) if lean => *c,
-            _ => HitConstants::of(mesh, p.map(Vec3A::from), v, lean),
+            _ => HitConstants::of(mesh, p, v, lean),
         };
         interaction_with(mesh, p, v, ray, hit, lean, &constants)
     }
@@ -252,10 +252,10 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
     /// What the lean interaction ([`Triangle::interaction_lean`]) of a hit on this triangle,
     /// whose vertices are `p`, computes the same at every hit.
     #[must_use]
-    pub(crate) fn hit_constants(&self, p: [Vec3; 3]) -> HitConstants {
+    pub(crate) fn hit_constants(&self, p: [Vec3A; 3]) -> HitConstants {
         let mesh = &*self.mesh;
         let v = self.shading_indices();
-        HitConstants::of(mesh, p.map(Vec3A::from), v, true)
+        HitConstants::of(mesh, p, v, true)
     }
 
     /// pbrt-v3's `Triangle::Sample(u, &pdf)`.
@@ -545,14 +545,13 @@ impl HitConstants {
 #[inline(always)]
 fn interaction_with(
     mesh: &TriangleMesh,
-    p: [Vec3; 3],
+    p: [Vec3A; 3],
     v: [usize; 3],
     ray: &Ray,
     hit: &Hit,
     lean: bool,
     constants: &HitConstants,
 ) -> SurfaceInteraction {
-    let p = p.map(Vec3A::from);
     let [b0, b1, b2] = hit.data.to_array();
     let (dpdu, dpdv) = (constants.dpdu, constants.dpdv);
 
@@ -807,7 +806,7 @@ mod tests {
                 uv,
             ));
             let t = Triangle { mesh, index: 0 };
-            let vertices = [p[0], p[1], p[2]];
+            let vertices = [p[0], p[1], p[2]].map(Vec3A::from);
             let constants = t.hit_constants(vertices);
             let b0 = u().abs();
             let b1 = (1.0 - b0) * u().abs();
