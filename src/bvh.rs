@@ -611,7 +611,9 @@ impl Bvh {
     /// material reads ([`Shape::interaction_lean`]).
     pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit, Option<GroupLane>)> = None;
-        let tri_ray = WatertightRay::new(ray);
+        // The watertight test's setup is made at the first leaf of triangles, from the ray's
+        // origin and direction, which the traversal leaves alone: many rays reach none
+        let mut tri_ray_cell = None;
         let group_hit = |t, data| Hit {
             t,
             data,
@@ -621,16 +623,18 @@ impl Bvh {
             match kind {
                 LeafKind::Copied => {
                     let groups = self.leaf_groups(first, count);
+                    let tri_ray = tri_ray_cell.get_or_insert_with(|| WatertightRay::new(ray));
                     if let Some((k, lane, t, data)) =
-                        tri4::leaf_closest(groups, count, &tri_ray, &mut ray.t_max)
+                        tri4::leaf_closest(groups, count, tri_ray, &mut ray.t_max)
                     {
                         let at = Some((first as usize + k, lane));
                         best = Some((groups[k].prim[lane], group_hit(t, data), at));
                     }
                 }
                 LeafKind::Indexed => {
+                    let tri_ray = tri_ray_cell.get_or_insert_with(|| WatertightRay::new(ray));
                     if let Some((prim, t, data)) =
-                        self.indexed_closest(first, count, &tri_ray, &mut ray.t_max)
+                        self.indexed_closest(first, count, tri_ray, &mut ray.t_max)
                     {
                         // Shaded from the mesh, which keeps its vertices
                         best = Some((prim, group_hit(t, data), None));
@@ -668,13 +672,18 @@ impl Bvh {
     pub fn intersect_p(&self, ray: &Ray) -> bool {
         let mut ray = *ray;
         let mut any = false;
-        let tri_ray = WatertightRay::new(&ray);
+        // (Made at the first leaf of triangles, as in `Bvh::intersect_with`)
+        let mut tri_ray_cell = None;
         self.traverse::<false>(&mut ray, |first, count, kind, ray| {
             any = match kind {
                 LeafKind::Copied => {
-                    tri4::leaf_any(self.leaf_groups(first, count), count, &tri_ray, ray.t_max)
+                    let tri_ray = tri_ray_cell.get_or_insert_with(|| WatertightRay::new(ray));
+                    tri4::leaf_any(self.leaf_groups(first, count), count, tri_ray, ray.t_max)
                 }
-                LeafKind::Indexed => self.indexed_any(first, count, &tri_ray, ray.t_max),
+                LeafKind::Indexed => {
+                    let tri_ray = tri_ray_cell.get_or_insert_with(|| WatertightRay::new(ray));
+                    self.indexed_any(first, count, tri_ray, ray.t_max)
+                }
                 LeafKind::Refs => self.refs[first as usize..][..count as usize]
                     .iter()
                     .any(|&id| self.prim(id).intersect_p(ray)),
