@@ -95,14 +95,17 @@ impl Prim<'_> {
         h: &Hit,
         lean: bool,
         constants: Option<&HitConstants>,
-    ) -> SurfaceInteraction {
+        si: &mut SurfaceInteraction,
+    ) {
         match self {
             Prim::One(Primitive {
                 shape: Shape::Triangle(t),
                 ..
-            }) => t.interaction_with_vertices(p, ray, h, lean, constants),
-            Prim::MeshTriangle(t) => t.interaction_with_vertices(p, ray, h, lean, constants),
-            Prim::One(_) => self.interaction(ray, h, lean),
+            }) => t.interaction_with_vertices(p, ray, h, lean, constants, si),
+            Prim::MeshTriangle(t) => {
+                t.interaction_with_vertices(p, ray, h, lean, constants, si);
+            }
+            Prim::One(_) => *si = self.interaction(ray, h, lean),
         }
     }
 
@@ -610,6 +613,13 @@ impl Bvh {
     /// [`Bvh::intersect`]; with `lean`, the interaction of a triangle hit leaves out what no
     /// material reads ([`Shape::interaction_lean`]).
     pub fn intersect_with(&self, ray: &mut Ray, lean: bool) -> Option<SurfaceInteraction> {
+        let mut si = SurfaceInteraction::default();
+        self.intersect_into(ray, lean, &mut si).then_some(si)
+    }
+
+    /// [`Bvh::intersect_with`], the interaction written into `si`: whether anything was hit
+    /// (`si` is left alone when not).
+    pub fn intersect_into(&self, ray: &mut Ray, lean: bool, si: &mut SurfaceInteraction) -> bool {
         let mut best: Option<(u32, Hit, Option<GroupLane>)> = None;
         // The watertight test's setup is made at the first leaf of triangles, from the ray's
         // origin and direction, which the traversal leaves alone: many rays reach none
@@ -651,20 +661,22 @@ impl Bvh {
             }
             false
         });
-        let (prim, hit, in_group) = best?;
+        let Some((prim, hit, in_group)) = best else {
+            return false;
+        };
         let (shape, material) = self.prim_with_material(prim);
-        let mut si = match in_group {
+        match in_group {
             // Shaded from the group's copy of the vertices (the mesh may have none left)
             Some((group, lane)) => {
                 let p = self.groups[group].vertices(lane);
                 let constants = self.hit_constants.get(4 * group + lane);
-                shape.grouped_interaction(p, ray, &hit, lean, constants)
+                shape.grouped_interaction(p, ray, &hit, lean, constants, si);
             }
-            None => shape.interaction(ray, &hit, lean),
-        };
+            None => *si = shape.interaction(ray, &hit, lean),
+        }
         si.prim = prim;
         si.material = material;
-        Some(si)
+        true
     }
 
     /// Whether anything is hit with `t` in `(0, ray.t_max)`; stops at the first hit.
@@ -1380,9 +1392,11 @@ mod tests {
                 for g in bvh.leaf_groups(first, count) {
                     for lane in 0..4 {
                         let t = WatertightRay::new(r);
-                        if let Some((t, _)) =
-                            crate::shapes::intersect_watertight_with(g.vertices(lane), &t, r.t_max)
-                        {
+                        if let Some((t, _)) = crate::shapes::intersect_watertight_with(
+                            g.vertices(lane).map(Vec3::from),
+                            &t,
+                            r.t_max,
+                        ) {
                             r.t_max = t;
                         }
                     }

@@ -393,28 +393,24 @@ impl Whitted<'_> {
         let lean = skips.surface && !self.setup.needs.surface_uv;
         let mut l = Spectrum::ZERO;
         // Pass through surfaces without a material (bounded, unlike pbrt-v3, to avoid loops).
-        // The interaction stays in place: no `Option` of it is moved around. The ray is not
-        // copied: a copy's wide load of the ray just stored would wait for the stores.
+        // The BVH writes the interaction into `si` in place: built anywhere else it would be
+        // copied, in wide loads that wait for its narrow stores. The ray is not copied either:
+        // a copy's wide load of the ray just stored would wait for the stores.
         let mut passes = 0;
-        let mut hit = scene.intersect_with(&mut ray, lean);
-        while let Some(h) = &hit {
-            if h.material != NO_MATERIAL {
-                break;
-            }
-            ray = h.spawn_ray(ray.d);
+        let mut si = SurfaceInteraction::default();
+        let mut hit = scene.intersect_into(&mut ray, lean, &mut si);
+        while hit && si.material == NO_MATERIAL {
+            ray = si.spawn_ray(ray.d);
             passes += 1;
-            hit = if passes < 64 {
-                scene.intersect_with(&mut ray, lean)
-            } else {
-                None
-            };
+            hit = passes < 64 && scene.intersect_into(&mut ray, lean, &mut si);
         }
-        let Some(si) = &hit else {
+        if !hit {
             for &i in &scene.infinite_lights {
                 l += scene.lights[i].le(&ray);
             }
             return l;
-        };
+        }
+        let si = &si;
         let material = &scene.materials[si.material as usize];
         let bsdf = material.compute_bsdf(si, TransportMode::Radiance);
         let wo = si.it.wo;

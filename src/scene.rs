@@ -82,6 +82,11 @@ impl Scene {
         self.bvh.intersect_with(ray, lean)
     }
 
+    /// [`Scene::intersect_with`], the interaction written into `si`; whether anything was hit.
+    pub fn intersect_into(&self, ray: &mut Ray, lean: bool, si: &mut SurfaceInteraction) -> bool {
+        self.bvh.intersect_into(ray, lean, si)
+    }
+
     /// Whether anything blocks `ray` before `ray.t_max`.
     #[must_use]
     pub fn intersect_p(&self, ray: &Ray) -> bool {

@@ -217,11 +217,13 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
     }
 
     /// [`Triangle::interaction`] (or with `lean`, [`Triangle::interaction_lean`]) given the
-    /// triangle's vertices `p`: the mesh's vertex arrays are read only for its per-vertex
-    /// normals, tangents and uvs, so a mesh without those may have given them up.
+    /// triangle's vertices `p`, written into `si`: the mesh's vertex arrays are read only for
+    /// its per-vertex normals, tangents and uvs, so a mesh without those may have given them
+    /// up.
     ///
     /// `constants`, when given, must be [`Triangle::hit_constants`] of this triangle and its
     /// vertices `p`, and `lean` true: what every hit computes the same is then taken from it.
+    #[inline(always)]
     pub(crate) fn interaction_with_vertices(
         &self,
         p: [Vec3A; 3],
@@ -229,14 +231,15 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         hit: &Hit,
         lean: bool,
         constants: Option<&HitConstants>,
-    ) -> SurfaceInteraction {
+        si: &mut SurfaceInteraction,
+    ) {
         let mesh = &*self.mesh;
         let v = self.shading_indices();
         let constants = match constants {
             Some(c) if lean => *c,
             _ => HitConstants::of(mesh, p, v, lean),
         };
-        interaction_with(mesh, p, v, ray, hit, lean, &constants)
+        interaction_into(mesh, p, v, ray, hit, lean, &constants, si);
     }
 
     /// The vertex indices the interaction reads the mesh's per-vertex data at (none for a
@@ -552,6 +555,25 @@ fn interaction_with(
     lean: bool,
     constants: &HitConstants,
 ) -> SurfaceInteraction {
+    let mut si = SurfaceInteraction::default();
+    interaction_into(mesh, p, v, ray, hit, lean, constants, &mut si);
+    si
+}
+
+/// [`interaction_with`], written into `si`: the caller's, so that the interaction is not
+/// built on the stack and copied, in wide loads that wait for its narrow stores.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn interaction_into(
+    mesh: &TriangleMesh,
+    p: [Vec3A; 3],
+    v: [usize; 3],
+    ray: &Ray,
+    hit: &Hit,
+    lean: bool,
+    constants: &HitConstants,
+    si: &mut SurfaceInteraction,
+) {
     let [b0, b1, b2] = hit.data.to_array();
     let (dpdu, dpdv) = (constants.dpdu, constants.dpdv);
 
@@ -562,7 +584,7 @@ fn interaction_with(
     // Interpolate hit point
     let p_hit = b0 * p[0] + b1 * p[1] + b2 * p[2];
 
-    let mut si = if let (true, Some(n)) = (lean, constants.n) {
+    *si = if let (true, Some(n)) = (lean, constants.n) {
         let n = n.into();
         let (dpdu, dpdv) = (dpdu.into(), dpdv.into());
         SurfaceInteraction {
@@ -678,7 +700,6 @@ fn interaction_with(
         si.it.n = -si.it.n;
         si.shading.n = -si.shading.n;
     }
-    si
 }
 
 #[cfg(test)]
@@ -820,9 +841,16 @@ mod tests {
                 Vec3::new(0.1 * u(), 0.1 * u(), -1.0),
             );
             for lean in [true, false] {
-                let with =
-                    t.interaction_with_vertices(vertices, &ray, &hit, lean, Some(&constants));
-                let without = t.interaction_with_vertices(vertices, &ray, &hit, lean, None);
+                let (mut with, mut without) = Default::default();
+                t.interaction_with_vertices(
+                    vertices,
+                    &ray,
+                    &hit,
+                    lean,
+                    Some(&constants),
+                    &mut with,
+                );
+                t.interaction_with_vertices(vertices, &ray, &hit, lean, None, &mut without);
                 assert_eq!(format!("{with:?}"), format!("{without:?}"), "case {case}");
                 if lean {
                     assert_eq!(
