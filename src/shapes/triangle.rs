@@ -213,7 +213,9 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
         let v = mesh.vertex_indices(self.index);
         let p = [mesh.p[v[0]], mesh.p[v[1]], mesh.p[v[2]]].map(Vec3A::from);
         let constants = HitConstants::of(mesh, p, v, lean);
-        interaction_with(mesh, p, v, ray, hit, lean, &constants)
+        let mut si = SurfaceInteraction::default();
+        interaction_with(mesh, p, v, ray, hit, lean, &constants, &mut si);
+        si
     }
 
     /// [`Triangle::interaction`] (or with `lean`, [`Triangle::interaction_lean`]) given the
@@ -239,7 +241,7 @@ impl<M: std::ops::Deref<Target = TriangleMesh>> Triangle<M> {
             Some(c) if lean => *c,
             _ => HitConstants::of(mesh, p, v, lean),
         };
-        interaction_into(mesh, p, v, ray, hit, lean, &constants, si);
+        interaction_with(mesh, p, v, ray, hit, lean, &constants, si);
     }
 
     /// The vertex indices the interaction reads the mesh's per-vertex data at (none for a
@@ -542,29 +544,14 @@ impl HitConstants {
 }
 
 /// The interaction at a hit of the triangle with vertices `p`, which are those of vertex
-/// indices `v` of `mesh` (read only for the mesh's per-vertex normals, tangents and uvs).
-/// The vector arithmetic runs in SIMD lanes ([`Vec3A`]): lane by lane the same `f32`
-/// operations, so the same bits. `constants` are the triangle's (`HitConstants::of`).
-#[inline(always)]
-fn interaction_with(
-    mesh: &TriangleMesh,
-    p: [Vec3A; 3],
-    v: [usize; 3],
-    ray: &Ray,
-    hit: &Hit,
-    lean: bool,
-    constants: &HitConstants,
-) -> SurfaceInteraction {
-    let mut si = SurfaceInteraction::default();
-    interaction_into(mesh, p, v, ray, hit, lean, constants, &mut si);
-    si
-}
-
-/// [`interaction_with`], written into `si`: the caller's, so that the interaction is not
-/// built on the stack and copied, in wide loads that wait for its narrow stores.
+/// indices `v` of `mesh` (read only for the mesh's per-vertex normals, tangents and uvs),
+/// written into `si`: the caller's, so that the interaction is not built on the stack and
+/// copied, in wide loads that wait for its narrow stores. The vector arithmetic runs in SIMD
+/// lanes ([`Vec3A`]): lane by lane the same `f32` operations, so the same bits. `constants`
+/// are the triangle's (`HitConstants::of`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn interaction_into(
+fn interaction_with(
     mesh: &TriangleMesh,
     p: [Vec3A; 3],
     v: [usize; 3],
