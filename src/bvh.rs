@@ -85,8 +85,8 @@ impl Prim<'_> {
         }
     }
 
-    /// [`Prim::interaction`] for a triangle that went into a group, whose vertices are `p`.
-    /// `constants`, when given, are the triangle's [`HitConstants`] (see
+    /// [`Prim::interaction`] for a triangle that went into a group, whose vertices are `p`,
+    /// written into `si`. `constants`, when given, are the triangle's [`HitConstants`] (see
     /// `Triangle::interaction_with_vertices`).
     fn grouped_interaction(
         &self,
@@ -684,7 +684,7 @@ impl Bvh {
     pub fn intersect_p(&self, ray: &Ray) -> bool {
         let mut ray = *ray;
         let mut any = false;
-        // (Made at the first leaf of triangles, as in `Bvh::intersect_with`)
+        // (Made at the first leaf of triangles, as in `Bvh::intersect_into`)
         let mut tri_ray_cell = None;
         self.traverse::<false>(&mut ray, |first, count, kind, ray| {
             any = match kind {
